@@ -1,0 +1,26 @@
+"""ste-bench: a benchmark suite for source term estimation (STE) planners.
+
+The public surface: ``Planner`` / ``LearnedPlanner`` / ``Task`` / ``Observation`` (the planner
+interface), ``register`` / ``make_planner`` (the registry), ``load_env`` (env presets) and
+``check_planner`` (the contract test).  Importing this package never imports torch.
+"""
+
+from .envs import EnvSpec, load_env
+from .planner import LearnedPlanner, Observation, Planner, Task, check_planner
+from .registry import make_planner, register, registered
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "EnvSpec",
+    "LearnedPlanner",
+    "Observation",
+    "Planner",
+    "Task",
+    "__version__",
+    "check_planner",
+    "load_env",
+    "make_planner",
+    "register",
+    "registered",
+]

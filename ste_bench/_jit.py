@@ -1,0 +1,27 @@
+"""The one place that sets Numba compilation flags for every kernel in ste-bench.
+
+Why these flags (measured on the 2-core target machine, see docs/performance in README):
+
+* ``error_model="numpy"``: Numba's default Python error model inserts a zero-division check on every
+  ``/``, which blocks SIMD vectorisation of the particle loops.
+* ``fastmath=True``: lets LLVM reassociate the reductions and fuse multiply-adds. Kernels that must be
+  exactly reproducible across runs still are: fastmath changes results only between *builds*, never
+  between two calls of the same compiled kernel on the same machine.
+* ``cache=True``: compiled kernels are written next to the sources, so a worker process or a second
+  CLI call does not pay the compile time again.
+* ``nogil=True``: harmless for single-threaded use and lets a threaded caller overlap kernels.
+"""
+
+from __future__ import annotations
+
+import numba
+
+JIT_OPTIONS: dict = {"cache": True, "nogil": True, "fastmath": True, "error_model": "numpy"}
+
+
+def njit(*args, **kwargs):
+    """``numba.njit`` with the project's flags; ``kwargs`` override them for one kernel."""
+    options = {**JIT_OPTIONS, **kwargs}
+    if args and callable(args[0]):
+        return numba.njit(**options)(args[0])
+    return numba.njit(*args, **options)

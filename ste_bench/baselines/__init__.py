@@ -1,0 +1,1 @@
+"""Training-free planners: a rule on the belief (reference planners, Infotaxis, Entrotaxis)."""

@@ -1,0 +1,1 @@
+"""Belief over the source term theta = (x, y, q): particle filter, information measures, features."""

@@ -1,0 +1,78 @@
+"""A read-only view of the particle belief, the only belief object a planner ever sees.
+
+The particle filter hands out a fresh ``BeliefView`` per step; its arrays are read-only views of the
+filter's own arrays (no copy), so a planner cannot corrupt the filter, and summaries are computed on
+first use only.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cached_property
+
+import numpy as np
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
+class BeliefView:
+    """Weighted particles over theta = (x, y, q) with their summaries.
+
+    Attributes:
+        x, y, q: (N,) float64 particle source positions (m) and release rates.
+        weights: (N,) float64 normalised weights (sum to 1).
+        scales: (3,) normalisation scales (area width, area height, q prior width) used by
+            ``normalised_std`` and by the reward's normalised covariance (paper Eq. 19).
+    """
+
+    def __init__(self, x, y, q, weights, scales):
+        self.x = _readonly(x)
+        self.y = _readonly(y)
+        self.q = _readonly(q)
+        self.weights = _readonly(weights)
+        self.scales = _readonly(np.asarray(scales, dtype=np.float64))
+
+    @property
+    def n_particles(self) -> int:
+        return self.x.shape[0]
+
+    @cached_property
+    def mean(self) -> np.ndarray:
+        """(3,) weighted mean m_t of (x, y, q)."""
+        w = self.weights
+        return np.array([w @ self.x, w @ self.y, w @ self.q])
+
+    @cached_property
+    def cov(self) -> np.ndarray:
+        """(3, 3) weighted covariance Cov(theta_t) (paper Eq. 18), not normalised."""
+        d = np.stack([self.x, self.y, self.q]) - self.mean[:, None]
+        return (d * self.weights) @ d.T
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """(2,) source position estimate: the weighted particle mean of (x, y), m."""
+        return self.mean[:2].copy()
+
+    @property
+    def position_std(self) -> float:
+        """sqrt(tr Cov(x, y)) in metres: one of the two convergence metrics (DESIGN.md section 4)."""
+        c = self.cov
+        return math.sqrt(max(c[0, 0] + c[1, 1], 0.0))
+
+    @property
+    def normalised_std(self) -> float:
+        """sqrt(tr Cov(x/Lx, y/Ly, q/Q)), dimensionless: the other convergence metric."""
+        c, s = self.cov, self.scales
+        return math.sqrt(max(c[0, 0] / s[0] ** 2 + c[1, 1] / s[1] ** 2 + c[2, 2] / s[2] ** 2, 0.0))
+
+    def convergence_stat(self, metric: str) -> float:
+        """The convergence statistic under ``metric`` ("position_std_m" or "normalised_std")."""
+        if metric == "position_std_m":
+            return self.position_std
+        if metric == "normalised_std":
+            return self.normalised_std
+        raise ValueError(f"unknown convergence metric {metric!r}: use 'position_std_m' or 'normalised_std'")

@@ -1,0 +1,156 @@
+"""The planner interface: what a planner sees (``Task``, ``Observation``) and what it must do (``act``).
+
+The runner owns the truth (source, noise) and the particle filter.  A planner sees only what a real
+robot would have: the task description, its own position, its readings and the belief.  Adding a planner
+is one subclass with one method::
+
+    class GoNorth(Planner):
+        name = "go_north"
+        def act(self, obs):
+            return math.pi / 2          # heading in radians, 0 = +x, pi/2 = +y
+
+and ``ste-bench run --agent mypkg.mod:GoNorth --env 2`` runs it with no registration.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+
+from .belief.view import BeliefView
+from .sim.plume import PlumeParams
+from .sim.sensor import SensorModel
+
+
+@dataclass(frozen=True)
+class Task:
+    """What the planner knows about an episode before it starts.
+
+    Attributes:
+        env_name: preset name (e.g. "env2").
+        area: (x_min, x_max, y_min, y_max), m.
+        step_length: distance of one move, m.
+        max_steps: move limit of the episode.
+        success_radius: evaluation success radius, m.
+        plume: plume parameters the filter assumes (known, as in the paper).
+        sensor: sensor noise model the filter assumes.
+        n_particles: particle count of the filter.
+        q_prior: (low, high) of the uniform prior on q.
+        start: (2,) start position, m.
+        convergence_metric, convergence_threshold: the stop rule the runner applies.
+    """
+
+    env_name: str
+    area: tuple[float, float, float, float]
+    step_length: float
+    max_steps: int
+    success_radius: float
+    plume: PlumeParams
+    sensor: SensorModel
+    n_particles: int
+    q_prior: tuple[float, float]
+    start: tuple[float, float]
+    convergence_metric: str
+    convergence_threshold: float
+
+    def contains(self, x: float, y: float) -> bool:
+        """True when (x, y) lies inside the closed search area."""
+        x0, x1, y0, y1 = self.area
+        return x0 <= x <= x1 and y0 <= y <= y1
+
+    def next_position(self, position, heading: float) -> tuple[float, float]:
+        """Where one move of ``step_length`` along ``heading`` (rad) from ``position`` lands (paper Eq. 9)."""
+        return (
+            float(position[0]) + self.step_length * math.cos(heading),
+            float(position[1]) + self.step_length * math.sin(heading),
+        )
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the planner sees at one decision.
+
+    Attributes:
+        step: number of moves made so far (0 at the first decision).
+        position: (2,) current position, m (read-only).
+        reading: the latest sensor reading (at ``position``).
+        positions: (T, 2) every sensing position so far, oldest first (read-only).
+        readings: (T,) every reading so far (read-only).
+        belief: the particle belief after the latest reading.
+    """
+
+    step: int
+    position: np.ndarray
+    reading: float
+    positions: np.ndarray
+    readings: np.ndarray
+    belief: BeliefView
+
+
+class Planner(abc.ABC):
+    """Base class of every planner.  Implement ``act``; override ``reset`` when state is kept."""
+
+    #: Registry key and results folder name.
+    name: ClassVar[str] = "unnamed"
+    #: Whether the planner must be trained before evaluation (see ``LearnedPlanner``).
+    needs_training: ClassVar[bool] = False
+
+    def reset(self, task: Task, rng: np.random.Generator) -> None:
+        """Called once at the start of each episode, before the first ``act``."""
+        self.task = task
+        self.rng = rng
+
+    @abc.abstractmethod
+    def act(self, obs: Observation) -> float:
+        """Return the next heading in radians (0 = +x, pi/2 = +y)."""
+
+    def config(self) -> dict:
+        """The planner's resolved hyperparameters, written into every run manifest."""
+        cfg = getattr(self, "cfg", None)
+        if cfg is not None and hasattr(cfg, "__dataclass_fields__"):
+            from dataclasses import asdict
+
+            return asdict(cfg)
+        return {}
+
+
+class LearnedPlanner(Planner):
+    """A planner trained before evaluation; budgets come from named profiles (smoke / short / paper)."""
+
+    needs_training: ClassVar[bool] = True
+
+    @abc.abstractmethod
+    def learn(self, env_name: str, profile: str, out_dir: Path, seed: int = 0) -> None:
+        """Train on the env's training branch of scenarios under a named budget profile."""
+
+    @abc.abstractmethod
+    def save(self, path: Path) -> None:
+        """Write the trained model and its manifest under ``path``."""
+
+    @classmethod
+    @abc.abstractmethod
+    def load(cls, path: Path) -> LearnedPlanner:
+        """Load a model written by ``save``; a corrupt file raises ValueError naming the fix."""
+
+
+def check_planner(planner: Planner, task: Task | None = None, n_steps: int = 5, seed: int = 0) -> None:
+    """Contract test for a planner: raises AssertionError naming the first broken rule.
+
+    Runs a short episode on env1's first eval scenario (or ``task``'s) through the real runner loop and
+    checks that ``act`` returns a finite float heading, that the planner does not write into the
+    observation, and that two runs with the same seed give the same headings.
+    """
+    from .runner.episode import run_probe_headings
+
+    assert isinstance(planner, Planner), f"{type(planner).__name__} must subclass ste_bench.Planner"
+    assert isinstance(planner.name, str) and planner.name, "a planner needs a non-empty `name`"
+    first = run_probe_headings(planner, n_steps=n_steps, seed=seed, task=task)
+    for h in first:
+        assert isinstance(h, float) and math.isfinite(h), f"act() must return a finite float, got {h!r}"
+    again = run_probe_headings(planner, n_steps=n_steps, seed=seed, task=task)
+    assert first == again, "the same seed must give the same headings (use the rng handed to reset)"
