@@ -77,3 +77,5 @@ def make_planner(name_or_path: str, **config) -> Planner:
 # Built-in planners.  Training-free ones first; learned ones need the `drl` extra.
 register("random_heading", "ste_bench.baselines.reference:RandomHeading")
 register("head_to_estimate", "ste_bench.baselines.reference:HeadToEstimate")
+register("infotaxis", "ste_bench.baselines.infotaxis:Infotaxis")
+register("entrotaxis", "ste_bench.baselines.entrotaxis:Entrotaxis")

@@ -12,11 +12,45 @@ from functools import cached_property
 
 import numpy as np
 
+from .._jit import njit
+
 
 def _readonly(a: np.ndarray) -> np.ndarray:
     v = a.view()
     v.flags.writeable = False
     return v
+
+
+@njit
+def _weighted_moments(x, y, q, w, mean, cov):
+    """Weighted mean (3,) and covariance (3, 3) of (x, y, q) under normalised ``w`` (two passes).
+
+    One pass over the particles per moment order instead of NumPy's stack + matmul (~10x faster at
+    N = 2000, which matters because the runner asks for the convergence statistic every step).
+    """
+    mx = 0.0
+    my = 0.0
+    mq = 0.0
+    for i in range(x.shape[0]):
+        mx += w[i] * x[i]
+        my += w[i] * y[i]
+        mq += w[i] * q[i]
+    cxx = cxy = cxq = cyy = cyq = cqq = 0.0
+    for i in range(x.shape[0]):
+        dx = x[i] - mx
+        dy = y[i] - my
+        dq = q[i] - mq
+        wi = w[i]
+        cxx += wi * dx * dx
+        cxy += wi * dx * dy
+        cxq += wi * dx * dq
+        cyy += wi * dy * dy
+        cyq += wi * dy * dq
+        cqq += wi * dq * dq
+    mean[0], mean[1], mean[2] = mx, my, mq
+    cov[0, 0], cov[0, 1], cov[0, 2] = cxx, cxy, cxq
+    cov[1, 0], cov[1, 1], cov[1, 2] = cxy, cyy, cyq
+    cov[2, 0], cov[2, 1], cov[2, 2] = cxq, cyq, cqq
 
 
 class BeliefView:
@@ -41,16 +75,22 @@ class BeliefView:
         return self.x.shape[0]
 
     @cached_property
-    def mean(self) -> np.ndarray:
-        """(3,) weighted mean m_t of (x, y, q)."""
-        w = self.weights
-        return np.array([w @ self.x, w @ self.y, w @ self.q])
+    def _moments(self) -> tuple[np.ndarray, np.ndarray]:
+        mean, cov = np.empty(3), np.empty((3, 3))
+        _weighted_moments(self.x, self.y, self.q, self.weights, mean, cov)
+        mean.flags.writeable = False
+        cov.flags.writeable = False
+        return mean, cov
 
-    @cached_property
+    @property
+    def mean(self) -> np.ndarray:
+        """(3,) weighted mean m_t of (x, y, q) (read-only)."""
+        return self._moments[0]
+
+    @property
     def cov(self) -> np.ndarray:
-        """(3, 3) weighted covariance Cov(theta_t) (paper Eq. 18), not normalised."""
-        d = np.stack([self.x, self.y, self.q]) - self.mean[:, None]
-        return (d * self.weights) @ d.T
+        """(3, 3) weighted covariance Cov(theta_t) (paper Eq. 18), not normalised (read-only)."""
+        return self._moments[1]
 
     @property
     def estimate(self) -> np.ndarray:

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import njit
+from ._fastmath import fast_exp
 
 #: Default distance floor in metres (DESIGN.md section 4; public STE codes use 1e-5 m or 0.1 m).
 DEFAULT_R_MIN = 0.1
@@ -85,21 +86,31 @@ class PlumeParams:
         return k
 
 
+@njit(inline="always")
+def _conc(px, py, xs, ys, qs, inv_4pi_d, wind_x, wind_y, inv_lambda, r_min):
+    """Eq. 1 for one hypothesis on unpacked constants; inlined into every particle loop.
+
+    Branch-free (``max`` and the select inside ``fast_exp`` only) so LLVM vectorises the caller.
+    """
+    dx = px - xs
+    dy = py - ys
+    r = max(math.sqrt(dx * dx + dy * dy), r_min)
+    # One exponent for the paper's three exponentials: always <= 0 (module docstring).
+    expo = wind_x * dx - wind_y * dy - r * inv_lambda
+    return qs * inv_4pi_d * fast_exp(expo) / r
+
+
 @njit
 def concentration_at(px, py, xs, ys, qs, k):
     """Scalar Eq. 1: mean concentration at (px, py) of one source (xs, ys, qs); ``k`` from ``constants``."""
-    dx = px - xs
-    dy = py - ys
-    r = math.sqrt(dx * dx + dy * dy)
-    if r < k[K_R_MIN]:
-        r = k[K_R_MIN]
-    expo = k[K_WIND_X] * dx - k[K_WIND_Y] * dy - r * k[K_INV_LAMBDA]
-    return qs * k[K_INV_4PI_D] / r * math.exp(expo)
+    return _conc(px, py, xs, ys, qs, k[K_INV_4PI_D], k[K_WIND_X], k[K_WIND_Y], k[K_INV_LAMBDA], k[K_R_MIN])
 
 
 @njit
 def concentration_kernel(px, py, xs, ys, qs, k, out):
     """Eq. 1 for N particles (structure of arrays) at one sensor position, written into ``out``.
+
+    No validation (the public ``concentration`` validates); vectorised, ~1-2 ns per particle.
 
     Args:
         px, py: sensor position, m.
@@ -107,8 +118,10 @@ def concentration_kernel(px, py, xs, ys, qs, k, out):
         k: (5,) constants from ``PlumeParams.constants``.
         out: (N,) float64 output, concentration in release units / m^3 (mg/m^3 for mg/s).
     """
+    inv_4pi_d, wind_x, wind_y = k[K_INV_4PI_D], k[K_WIND_X], k[K_WIND_Y]
+    inv_lambda, r_min = k[K_INV_LAMBDA], k[K_R_MIN]
     for i in range(xs.shape[0]):
-        out[i] = concentration_at(px, py, xs[i], ys[i], qs[i], k)
+        out[i] = _conc(px, py, xs[i], ys[i], qs[i], inv_4pi_d, wind_x, wind_y, inv_lambda, r_min)
 
 
 def concentration(position, xs, ys, qs, plume: PlumeParams) -> np.ndarray:
@@ -123,6 +136,8 @@ def concentration(position, xs, ys, qs, plume: PlumeParams) -> np.ndarray:
         (N,) float64 concentrations, all finite and >= 0 for finite inputs with q >= 0.
     """
     px, py = (float(v) for v in np.asarray(position, dtype=np.float64).reshape(2))
+    if not (math.isfinite(px) and math.isfinite(py)):
+        raise ValueError(f"sensor position ({px}, {py}) must be finite")
     xs = np.ascontiguousarray(np.atleast_1d(xs), dtype=np.float64)
     ys = np.ascontiguousarray(np.atleast_1d(ys), dtype=np.float64)
     qs = np.ascontiguousarray(np.atleast_1d(qs), dtype=np.float64)

@@ -1,0 +1,35 @@
+# ste-bench: every entry point a newcomer needs.  `make demo` and `make test` work on a fresh machine.
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+DEMO_AGENT ?= infotaxis
+DEMO_ENV   ?= 2
+DEMO_EPISODES ?= 40
+
+.PHONY: install demo test bench lint tables clean-scratch
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)  ## create .venv and install ste-bench with the dev extra
+
+demo: $(STAMP)  ## a short evaluation on the frozen env2 scenarios (results under results/_scratch/)
+	$(BIN)/ste-bench run --agent $(DEMO_AGENT) --env $(DEMO_ENV) --episodes $(DEMO_EPISODES) \
+		--workers 2 --out results/_scratch/demo
+
+test: $(STAMP)  ## the default test run (benchmarks excluded)
+	$(BIN)/python -m pytest
+
+bench: $(STAMP)  ## pytest-benchmark suites: each kernel against its NumPy twin in the same run
+	NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest benchmarks --benchmark-only \
+		--benchmark-columns=min,median,mean,max,rounds --benchmark-sort=name
+
+lint: $(STAMP)
+	$(BIN)/ruff check ste_bench tests benchmarks
+
+clean-scratch:
+	rm -rf results/_scratch

@@ -1,0 +1,83 @@
+"""One Infotaxis / Entrotaxis decision (N = 2000 particles, 4 headings, 50 reading cells) against the
+plain-NumPy twin in the same run.
+
+Groups: "infotaxis decision" and "entrotaxis decision"; ids "[numpy]" (tests/reference twin: full
+(K, N, n_cells) cell-probability arrays; NumPy has no erf ufunc and scipy is not a dependency, so it
+uses ``math.erfc`` through ``np.frompyfunc``), "[numba]" (the default exact kernel) and "[numba-table]"
+(the tabulated method).  Targets (issue "Infotaxis and Entrotaxis"): >= 10x over NumPy and <= 1 ms.
+
+Run: ``make bench`` or ``NUMBA_NUM_THREADS=1 .venv/bin/pytest benchmarks/test_bench_information.py``.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from ste_bench.baselines.entrotaxis import Entrotaxis
+from ste_bench.baselines.infotaxis import Infotaxis
+from ste_bench.belief.information import make_grid, predicted_concentrations
+from ste_bench.belief.view import BeliefView
+from ste_bench.planner import Observation, Task
+from ste_bench.sim.plume import PlumeParams
+from ste_bench.sim.sensor import SensorModel
+from tests.reference import numpy_information as ref
+
+N = 2000
+
+
+def _setup():
+    rng = np.random.default_rng(0)
+    task = Task(env_name="bench", area=(0.0, 60.0, 0.0, 60.0), step_length=2.0, max_steps=300,
+                success_radius=1.0, plume=PlumeParams(D=5.0, tau=500.0, V=2.0, chi=0.7),
+                sensor=SensorModel(0.5, 0.4), n_particles=N, q_prior=(0.0, 5000.0), start=(30.0, 30.0),
+                convergence_metric="position_std_m", convergence_threshold=0.1)
+    # A partly converged belief (a few steps into an episode): a cloud of a few metres plus a flat tail.
+    x = np.r_[rng.normal(36, 4, N // 2), rng.uniform(0, 60, N // 2)]
+    y = np.r_[rng.normal(38, 4, N // 2), rng.uniform(0, 60, N // 2)]
+    q = rng.uniform(0, 5000, N)
+    w = rng.dirichlet(np.ones(N))
+    belief = BeliefView(x, y, q, w, np.array([60.0, 60.0, 5000.0]))
+    pos = np.array([30.0, 30.0])
+    obs = Observation(step=5, position=pos, reading=0.0, positions=pos[None], readings=np.zeros(1),
+                      belief=belief)
+    return task, obs
+
+
+def _numpy_decision(task, obs, score):
+    """The same decision rule in plain NumPy: candidates, feasibility, grid, scores, argmax."""
+    h = 2 * math.pi * np.arange(4) / 4
+    cand = np.asarray(obs.position) + task.step_length * np.c_[np.cos(h), np.sin(h)]
+    x0, x1, y0, y1 = task.area
+    inside = (cand[:, 0] >= x0) & (cand[:, 0] <= x1) & (cand[:, 1] >= y0) & (cand[:, 1] <= y1)
+    b = obs.belief
+    c = ref.concentrations_np(b.x, b.y, b.q, cand[inside], task.plume)
+    edges = ref.make_grid_np(c, task.sensor)
+    hz, mi = ref.scores_np(b.x, b.y, b.q, b.weights, cand[inside], task.plume, task.sensor, edges)
+    s = mi if score == "mi" else hz
+    return float(h[inside][np.argmax(s)])
+
+
+@pytest.mark.parametrize("impl", ["numpy", "numba", "numba-table"])
+@pytest.mark.parametrize("planner_cls", [Infotaxis, Entrotaxis], ids=["infotaxis", "entrotaxis"])
+def test_decision(benchmark, planner_cls, impl):
+    task, obs = _setup()
+    benchmark.group = f"{planner_cls.name} decision"
+    score = "mi" if planner_cls is Infotaxis else "hz"
+    expected = _numpy_decision(task, obs, score)
+    if impl == "numpy":
+        heading = benchmark(_numpy_decision, task, obs, score)
+    else:
+        planner = planner_cls(method="table" if impl == "numba-table" else "exact")
+        planner.reset(task, np.random.default_rng(0))
+        planner.act(obs)  # compile outside the timing
+        heading = benchmark(planner.act, obs)
+    assert heading == pytest.approx(expected)
+
+
+def test_grid_is_the_same_in_both():
+    task, obs = _setup()
+    b = obs.belief
+    cand = np.array([[32.0, 30.0], [30.0, 32.0], [28.0, 30.0], [30.0, 28.0]])
+    c = predicted_concentrations(b, cand, task.plume)
+    assert np.allclose(make_grid(c, task.sensor).edges, ref.make_grid_np(c, task.sensor), rtol=1e-10)

@@ -1,0 +1,538 @@
+"""Information measures on the particle belief: entropy, mutual information (paper Eq. IG) and the
+entropy of the predictive reading distribution (Entrotaxis).
+
+Notation: particles theta_i = (x_i, y_i, q_i) with normalised weights w_i (i = 1..N); a candidate
+sensing position p_k (k = 1..K); C_ik = C(p_k | theta_i) the mean concentration of Eq. 1; the sensor
+model of Eq. 2 makes a reading Gaussian, z ~ N(C_ik, sigma_T(C_ik)^2), sigma_T^2 = sigma_env^2 + beta^2 C^2.
+
+Future readings are discretised (the paper's sum over z_hat in Eq. IG), and the discretisation is the
+ONE convention below, shared by every function here and by every consumer (Infotaxis, Entrotaxis, the
+DRL rewards):
+
+Reading grid convention (``ReadingGrid``, ``make_grid``)
+    * One grid per decision, shared by all K candidates, so their scores are comparable.
+    * ``n_cells`` cells with *open end cells*: interior edges b_1 < ... < b_{n-1}, b_0 = -inf and
+      b_n = +inf.  A cell's probability under particle i is the exact Gaussian mass
+      P_ij = Phi((b_{j+1} - C_i) / sigma_i) - Phi((b_j - C_i) / sigma_i), so every row sums to 1 and
+      no reading is ever lost off the end of the grid (a midpoint density times a cell width neither
+      sums to 1 nor handles C > z_max; SPEED.md lesson 3).
+    * Default range: b_1 = z_min = min_ik(C_ik - k_sigma sigma_T(C_ik)),
+      b_{n-1} = z_max = max_ik(C_ik + k_sigma sigma_T(C_ik)) over all candidates and particles, so
+      no particle's prediction sits in an open end cell (where particles would be indistinguishable).
+    * Default spacing "asinh": edges uniform in the variance-stabilised reading
+      g(z) = asinh(beta z / sigma_env) / beta (g(z) = z / sigma_env when beta = 0), whose derivative is
+      1 / sigma_T(z).  Every cell is then the same fraction of the local noise std.  A uniform grid over
+      [z_min, z_max] makes cells much wider than sigma_env near zero whenever one particle sits near
+      a candidate (C up to q / (4 pi D r_min), thousands of units), which understates the
+      information in the low readings that most particles predict (SPEED.md lesson 3;
+      ``tests/test_information.py::test_asinh_grid_converges_faster_than_uniform`` measures it).
+      "uniform" spacing stays available.
+    * Default ``n_cells = 50``.
+
+Mutual information (Eq. IG) is computed with the identity
+    I(p_k) = H(Z_k) - sum_i w_i H(Z_k | theta_i),
+    H(Z_k) = -sum_j pbar_kj log pbar_kj,   pbar_kj = sum_i w_i P_ikj,
+    H(Z_k | theta_i) = -sum_j P_ikj log P_ikj,
+which on the discretised reading equals the paper's literal form -- prior entropy -sum_i w_i log w_i
+minus the expected entropy of the reweighted particles w'_i ∝ w_i P_ikj -- exactly (the NumPy twin in
+``tests/reference/numpy_information.py`` evaluates the literal form; the tests compare them), but
+needs no per-cell posterior pass.  Entropies are in nats.
+
+Entrotaxis (Hutchinson et al. 2018) maximises H(Z_k), the first term, on the same grid.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._jit import njit
+from ..sim.plume import PlumeParams, concentration_kernel
+from ..sim.sensor import SensorModel
+from .view import BeliefView
+
+#: Default number of reading cells (including the two open end cells).
+DEFAULT_N_CELLS = 50
+#: Default half-width of the grid range beyond the extreme predictions, in units of sigma_T.
+DEFAULT_K_SIGMA = 4.0
+#: Default edge spacing: "asinh" (uniform in the variance-stabilised reading) or "uniform".
+DEFAULT_SPACING = "asinh"
+#: Default scoring method ("exact" or "table", see ``cell_scores``) and the table's node density.
+DEFAULT_METHOD = "exact"
+DEFAULT_NODES_PER_SIGMA = 20.0
+
+# Beyond |t| > _T_CUT standard deviations the normal CDF is 0 or 1 to double precision
+# (Phi(-8.5) = 9.5e-18 < eps/2 relative to 1), so the erfc call is skipped there.
+_T_CUT = 8.5
+_INV_SQRT2 = 1.0 / math.sqrt(2.0)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Reading grid
+# ----------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class ReadingGrid:
+    """The discretisation of a future reading: ``n_cells`` cells, the two end cells open.
+
+    Attributes:
+        edges: (n_cells - 1,) strictly increasing interior cell edges b_1..b_{n-1}, concentration
+            units.  Cell 0 is (-inf, b_1], cell n-1 is (b_{n-1}, +inf).
+    """
+
+    edges: np.ndarray
+
+    def __post_init__(self) -> None:
+        e = np.ascontiguousarray(self.edges, dtype=np.float64)
+        if e.ndim != 1 or e.shape[0] < 1:
+            raise ValueError(f"edges must be 1-D with at least one edge (2 cells), got shape {e.shape}")
+        if not np.all(np.isfinite(e)) or np.any(np.diff(e) <= 0):
+            raise ValueError("edges must be finite and strictly increasing")
+        e.flags.writeable = False
+        object.__setattr__(self, "edges", e)
+
+    @property
+    def n_cells(self) -> int:
+        return self.edges.shape[0] + 1
+
+    @property
+    def z_min(self) -> float:
+        """Lowest interior edge b_1: readings below it fall in the open low cell."""
+        return float(self.edges[0])
+
+    @property
+    def z_max(self) -> float:
+        """Highest interior edge b_{n-1}: readings above it fall in the open high cell."""
+        return float(self.edges[-1])
+
+
+def _stabilise(z, sensor: SensorModel):
+    """g(z) = asinh(beta z / sigma_env) / beta, dg/dz = 1 / sigma_T(z); z / sigma_env when beta = 0."""
+    if sensor.beta == 0.0:
+        return np.asarray(z, dtype=np.float64) / sensor.sigma_env
+    return np.arcsinh(sensor.beta * np.asarray(z, dtype=np.float64) / sensor.sigma_env) / sensor.beta
+
+
+def _unstabilise(g, sensor: SensorModel):
+    if sensor.beta == 0.0:
+        return np.asarray(g, dtype=np.float64) * sensor.sigma_env
+    return np.sinh(sensor.beta * np.asarray(g, dtype=np.float64)) * sensor.sigma_env / sensor.beta
+
+
+def make_grid(
+    concentrations,
+    sensor: SensorModel,
+    n_cells: int = DEFAULT_N_CELLS,
+    k_sigma: float = DEFAULT_K_SIGMA,
+    spacing: str = DEFAULT_SPACING,
+    z_min: float | None = None,
+    z_max: float | None = None,
+) -> ReadingGrid:
+    """The decision's reading grid (module docstring: "Reading grid convention").
+
+    Args:
+        concentrations: predicted mean concentrations C_ik, any shape (typically (K, N) from
+            ``predicted_concentrations``), concentration units.  Only their extremes are used.
+        sensor: the sensor model the filter assumes (sigma_env, beta).
+        n_cells: number of cells (>= 2), the two open end cells included.
+        k_sigma: the range reaches k_sigma * sigma_T beyond the lowest and highest prediction.
+        spacing: "asinh" (default; uniform in asinh(beta z / sigma_env) / beta) or "uniform".
+        z_min, z_max: override the lowest / highest interior edge (concentration units).
+
+    Returns:
+        A ``ReadingGrid`` with n_cells - 1 interior edges from z_min to z_max.
+    """
+    n_cells = int(n_cells)
+    if n_cells < 2:
+        raise ValueError(f"n_cells={n_cells} must be >= 2")
+    if not (math.isfinite(k_sigma) and k_sigma >= 0):
+        raise ValueError(f"k_sigma={k_sigma!r} must be a finite number >= 0")
+    if spacing not in ("asinh", "uniform"):
+        raise ValueError(f"spacing={spacing!r} must be 'asinh' or 'uniform'")
+    c = np.asarray(concentrations, dtype=np.float64)
+    if z_min is None or z_max is None:
+        if c.size == 0 or not np.all(np.isfinite(c)):
+            raise ValueError("concentrations must be non-empty and finite to set the grid range")
+    if z_min is None:
+        c_lo = float(c.min())
+        z_min = c_lo - k_sigma * float(sensor.sigma_total(c_lo))
+    if z_max is None:
+        c_hi = float(c.max())
+        z_max = c_hi + k_sigma * float(sensor.sigma_total(c_hi))
+    z_min, z_max = float(z_min), float(z_max)
+    if not z_max > z_min:
+        # All predictions identical and k_sigma = 0: widen to one noise std either side.
+        z_min, z_max = z_min - sensor.sigma_env, z_max + sensor.sigma_env
+    if n_cells == 2:
+        return ReadingGrid(np.array([0.5 * (z_min + z_max)]))
+    if spacing == "uniform":
+        edges = np.linspace(z_min, z_max, n_cells - 1)
+    else:
+        g = np.linspace(_stabilise(z_min, sensor), _stabilise(z_max, sensor), n_cells - 1)
+        edges = _unstabilise(g, sensor)
+        edges[0], edges[-1] = z_min, z_max  # exact ends despite the round trip
+    return ReadingGrid(edges)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Kernels (structure of arrays; private)
+# ----------------------------------------------------------------------------------------------------
+
+
+@njit
+def _entropy_kernel(w):
+    h = 0.0
+    for i in range(w.shape[0]):
+        if w[i] > 0.0:
+            h -= w[i] * math.log(w[i])
+    return h
+
+
+@njit
+def _concentrations_kernel(xs, ys, qs, cand, k, out):
+    for c in range(cand.shape[0]):
+        concentration_kernel(cand[c, 0], cand[c, 1], xs, ys, qs, k, out[c])
+
+
+@njit
+def _cell_scores_kernel(conc, w, sigma_env2, beta2, edges, want_cond, out_hz, out_hcond, scratch):
+    """For each candidate k (row of ``conc``): H(Z_k) into out_hz[k] and, when ``want_cond``,
+    sum_i w_i H(Z_k | theta_i) into out_hcond[k].  ``scratch`` is an (n_cells,) work array.
+
+    Per particle the CDF is evaluated once per interior edge; edges further than _T_CUT sigma from
+    C_i give 0 or 1 exactly (to double precision) and skip erfc, and the loop over edges stops once
+    the CDF has reached 1.
+    """
+    n_edges = edges.shape[0]
+    n_cells = n_edges + 1
+    pbar = scratch
+    for kk in range(conc.shape[0]):
+        for j in range(n_cells):
+            pbar[j] = 0.0
+        hcond = 0.0
+        for i in range(conc.shape[1]):
+            wi = w[i]
+            if wi <= 0.0:
+                continue
+            ci = conc[kk, i]
+            inv_s = 1.0 / math.sqrt(sigma_env2 + beta2 * ci * ci)
+            f_prev = 0.0  # Phi at b_0 = -inf
+            hi = 0.0
+            # Cells entirely below C_i - _T_CUT sigma_i hold no mass: start at the first edge above.
+            j = np.searchsorted(edges, ci - _T_CUT / inv_s)
+            while j < n_edges:
+                t = (edges[j] - ci) * inv_s
+                if t > _T_CUT:
+                    break
+                f = 0.5 * math.erfc(-t * _INV_SQRT2)
+                p = f - f_prev
+                if p > 0.0:
+                    pbar[j] += wi * p
+                    if want_cond:  # Entrotaxis needs no per-particle entropy: skip the log
+                        hi -= p * math.log(p)
+                f_prev = f
+                j += 1
+            # The remaining mass 1 - f_prev lies in cell j (the cell above the last edge visited).
+            p = 1.0 - f_prev
+            if p > 0.0:
+                pbar[j] += wi * p
+                if want_cond:
+                    hi -= p * math.log(p)
+            hcond += wi * hi
+        hz = 0.0
+        for j in range(n_cells):
+            if pbar[j] > 0.0:
+                hz -= pbar[j] * math.log(pbar[j])
+        out_hz[kk] = hz
+        out_hcond[kk] = hcond if want_cond else 0.0
+
+
+@njit
+def _stab_scalar(z, sigma_env, beta):
+    if beta == 0.0:
+        return z / sigma_env
+    return math.asinh(beta * z / sigma_env) / beta
+
+
+@njit
+def _unstab_scalar(g, sigma_env, beta):
+    if beta == 0.0:
+        return g * sigma_env
+    return math.sinh(beta * g) * sigma_env / beta
+
+
+@njit
+def _table_scores_kernel(conc, w, sigma_env, beta, edges, g_lo, dg, want_cond, table, htab, wnode,
+                         pbar, out_hz, out_hcond):
+    """Tabulated twin of ``_cell_scores_kernel``: the cell probabilities depend on a particle only
+    through C (SPEED.md lesson 2), so they are tabulated once per decision at M = table.shape[0]
+    nodes C_m uniform in the variance-stabilised reading g (spacing dg, in sigma_T units), shared by
+    all candidates.  Each particle's weight is split linearly between its two neighbouring nodes, so
+    per candidate the work is O(N) plus O(M n_cells), with no erfc or log per particle.
+    """
+    n_nodes = table.shape[0]
+    n_edges = edges.shape[0]
+    n_cells = n_edges + 1
+    sigma_env2 = sigma_env * sigma_env
+    beta2 = beta * beta
+    for m in range(n_nodes):
+        cm = _unstab_scalar(g_lo + m * dg, sigma_env, beta)
+        inv_s = 1.0 / math.sqrt(sigma_env2 + beta2 * cm * cm)
+        f_prev = 0.0
+        h = 0.0
+        for j in range(n_cells):
+            if j < n_edges:
+                t = (edges[j] - cm) * inv_s
+                if t < -_T_CUT:
+                    f = 0.0
+                elif t > _T_CUT:
+                    f = 1.0
+                else:
+                    f = 0.5 * math.erfc(-t * _INV_SQRT2)
+            else:
+                f = 1.0
+            p = f - f_prev
+            if p < 0.0:
+                p = 0.0
+            table[m, j] = p
+            if p > 0.0:
+                h -= p * math.log(p)
+            f_prev = f
+        htab[m] = h
+    for kk in range(conc.shape[0]):
+        for m in range(n_nodes):
+            wnode[m] = 0.0
+        hcond = 0.0
+        for i in range(conc.shape[1]):
+            u = (_stab_scalar(conc[kk, i], sigma_env, beta) - g_lo) / dg
+            m = int(u)
+            if m < 0:
+                m = 0
+            if m > n_nodes - 2:
+                m = n_nodes - 2
+            frac = u - m
+            if frac < 0.0:
+                frac = 0.0
+            if frac > 1.0:
+                frac = 1.0
+            wnode[m] += w[i] * (1.0 - frac)
+            wnode[m + 1] += w[i] * frac
+            hcond += w[i] * ((1.0 - frac) * htab[m] + frac * htab[m + 1])
+        for j in range(n_cells):
+            pbar[j] = 0.0
+        for m in range(n_nodes):
+            wm = wnode[m]
+            if wm > 0.0:
+                for j in range(n_cells):
+                    pbar[j] += wm * table[m, j]
+        hz = 0.0
+        for j in range(n_cells):
+            if pbar[j] > 0.0:
+                hz -= pbar[j] * math.log(pbar[j])
+        out_hz[kk] = hz
+        out_hcond[kk] = hcond if want_cond else 0.0
+
+
+# ----------------------------------------------------------------------------------------------------
+# Public functions
+# ----------------------------------------------------------------------------------------------------
+
+
+def _as_arrays(belief_or_arrays):
+    """(x, y, q, w) as contiguous float64 (N,) arrays from a BeliefView or a 4-tuple."""
+    if isinstance(belief_or_arrays, BeliefView):
+        b = belief_or_arrays
+        arrs = (b.x, b.y, b.q, b.weights)
+    else:
+        try:
+            arrs = tuple(belief_or_arrays)
+        except TypeError:
+            raise TypeError("belief must be a BeliefView or an (x, y, q, weights) tuple of arrays") from None
+        if len(arrs) != 4:
+            raise ValueError(f"belief arrays must be (x, y, q, weights), got {len(arrs)} arrays")
+    x, y, q, w = (np.ascontiguousarray(a, dtype=np.float64) for a in arrs)
+    if x.ndim != 1 or not (x.shape == y.shape == q.shape == w.shape) or x.shape[0] == 0:
+        raise ValueError(f"x, y, q, weights must be 1-D of equal non-zero length, got "
+                         f"{x.shape}, {y.shape}, {q.shape}, {w.shape}")
+    return x, y, q, w
+
+
+def _as_weights(w) -> np.ndarray:
+    w = np.ascontiguousarray(w, dtype=np.float64)
+    if w.ndim != 1 or w.shape[0] == 0:
+        raise ValueError(f"weights must be 1-D and non-empty, got shape {w.shape}")
+    if not np.all(np.isfinite(w)) or np.any(w < 0):
+        raise ValueError("weights must be finite and >= 0")
+    if abs(w.sum() - 1.0) > 1e-6:
+        raise ValueError(f"weights must sum to 1 (got {w.sum():.9g}); normalise them first")
+    return w
+
+
+def _as_candidates(candidates) -> np.ndarray:
+    cand = np.ascontiguousarray(np.asarray(candidates, dtype=np.float64).reshape(-1, 2))
+    if not np.all(np.isfinite(cand)):
+        raise ValueError("candidate positions must be finite")
+    return cand
+
+
+def belief_entropy(weights) -> float:
+    """Shannon entropy -sum_i w_i log w_i of the normalised particle weights, nats (first term of Eq. IG).
+
+    Args:
+        weights: (N,) normalised weights (>= 0, summing to 1), or a BeliefView.
+    """
+    if isinstance(weights, BeliefView):
+        weights = weights.weights
+    return float(_entropy_kernel(_as_weights(weights)))
+
+
+def predicted_concentrations(belief_or_arrays, candidates, plume: PlumeParams) -> np.ndarray:
+    """C_ik = C(p_k | theta_i) of Eq. 1 for every candidate and particle.
+
+    Args:
+        belief_or_arrays: a BeliefView or an (x, y, q, weights) tuple of (N,) arrays.
+        candidates: (K, 2) candidate sensing positions, m.
+        plume: the plume parameters the filter assumes.
+
+    Returns:
+        (K, N) float64 concentrations.
+    """
+    x, y, q, _ = _as_arrays(belief_or_arrays)
+    cand = _as_candidates(candidates)
+    out = np.empty((cand.shape[0], x.shape[0]))
+    _concentrations_kernel(x, y, q, cand, plume.constants(), out)
+    return out
+
+
+def information_scores(
+    belief_or_arrays,
+    candidates,
+    plume: PlumeParams,
+    sensor: SensorModel,
+    grid: ReadingGrid | None = None,
+    *,
+    n_cells: int = DEFAULT_N_CELLS,
+    k_sigma: float = DEFAULT_K_SIGMA,
+    spacing: str = DEFAULT_SPACING,
+    want_mi: bool = True,
+    method: str = DEFAULT_METHOD,
+    nodes_per_sigma: float = DEFAULT_NODES_PER_SIGMA,
+) -> tuple[np.ndarray, np.ndarray, ReadingGrid]:
+    """H(Z_k) and I(p_k) (Eq. IG) for every candidate in one pass; the building block of the others.
+
+    Args:
+        belief_or_arrays: a BeliefView or an (x, y, q, weights) tuple of (N,) arrays (weights
+            normalised).
+        candidates: (K, 2) candidate sensing positions, m.
+        plume, sensor: the models the filter assumes.
+        grid: the decision's reading grid; None builds the default one from the candidates' predicted
+            concentrations with ``make_grid(C, sensor, n_cells, k_sigma, spacing)``.
+        want_mi: False skips the conditional-entropy term (Entrotaxis needs H(Z) only); the returned
+            MI is then all NaN.
+        method, nodes_per_sigma: "exact" (default) or "table", see ``cell_scores``.
+
+    Returns:
+        (predictive_entropy (K,), mutual_information (K,), grid), entropies in nats.
+    """
+    x, y, q, w = _as_arrays(belief_or_arrays)
+    w = _as_weights(w)
+    cand = _as_candidates(candidates)
+    conc = np.empty((cand.shape[0], x.shape[0]))
+    _concentrations_kernel(x, y, q, cand, plume.constants(), conc)
+    if grid is None:
+        grid = make_grid(conc, sensor, n_cells=n_cells, k_sigma=k_sigma, spacing=spacing)
+    elif not isinstance(grid, ReadingGrid):
+        raise TypeError(f"grid must be a ReadingGrid (see make_grid), got {type(grid).__name__}")
+    hz, hcond = cell_scores(conc, w, sensor, grid, want_mi=want_mi, method=method,
+                            nodes_per_sigma=nodes_per_sigma)
+    mi = hz - hcond if want_mi else np.full_like(hz, np.nan)
+    return hz, mi, grid
+
+
+def cell_scores(conc, weights, sensor: SensorModel, grid: ReadingGrid, want_mi: bool = True,
+                method: str = DEFAULT_METHOD, nodes_per_sigma: float = DEFAULT_NODES_PER_SIGMA):
+    """H(Z_k) and sum_i w_i H(Z_k | theta_i) from precomputed concentrations (for callers that have them).
+
+    Args:
+        conc: (K, N) predicted concentrations C_ik.
+        weights: (N,) normalised weights.
+        sensor: the sensor model (sigma_env, beta).
+        grid: the reading grid.
+        want_mi: False skips the conditional term (returned as zeros).
+        method: "exact" (default: one erfc per particle and edge within 8.5 sigma) or "table" (cell
+            probabilities tabulated per decision at nodes uniform in the variance-stabilised reading,
+            ``nodes_per_sigma`` nodes per sigma_T, particles interpolated linearly between nodes;
+            SPEED.md lesson 2).  The table method's MI differs from the exact one by ~1e-4 relative
+            (``tests/test_information.py`` measures it); it can then swap two candidates whose scores
+            are that close, which is why "exact" stays the default.
+
+    Returns:
+        (hz (K,), hcond (K,)) in nats; I = hz - hcond.
+    """
+    conc = np.ascontiguousarray(np.atleast_2d(conc), dtype=np.float64)
+    w = _as_weights(weights)
+    if conc.ndim != 2 or conc.shape[1] != w.shape[0]:
+        raise ValueError(f"conc must be (K, N) with N = {w.shape[0]}, got {conc.shape}")
+    hz = np.empty(conc.shape[0])
+    hcond = np.empty(conc.shape[0])
+    scratch = np.empty(grid.n_cells)
+    if method == "exact":
+        _cell_scores_kernel(conc, w, sensor.sigma_env**2, sensor.beta**2, grid.edges, bool(want_mi), hz,
+                            hcond, scratch)
+    elif method == "table":
+        if not (math.isfinite(nodes_per_sigma) and nodes_per_sigma > 0):
+            raise ValueError(f"nodes_per_sigma={nodes_per_sigma!r} must be a finite number > 0")
+        g = _stabilise(conc, sensor)
+        g_lo, g_hi = float(g.min()), float(g.max())
+        dg = 1.0 / nodes_per_sigma
+        n_nodes = max(int(math.ceil((g_hi - g_lo) / dg)) + 1, 2)
+        table = np.empty((n_nodes, grid.n_cells))
+        _table_scores_kernel(conc, w, sensor.sigma_env, sensor.beta, grid.edges, g_lo, dg, bool(want_mi),
+                             table, np.empty(n_nodes), np.empty(n_nodes), scratch, hz, hcond)
+    else:
+        raise ValueError(f"method={method!r} must be 'exact' or 'table'")
+    return hz, hcond
+
+
+def mutual_information(
+    belief_or_arrays,
+    candidates,
+    plume: PlumeParams,
+    sensor: SensorModel,
+    grid: ReadingGrid | None = None,
+    **grid_options,
+) -> np.ndarray:
+    """Mutual information I(p_k) of paper Eq. IG between the source term and one future reading at each
+    candidate: the expected reduction of the belief entropy, nats.
+
+    Args:
+        belief_or_arrays: a BeliefView or an (x, y, q, weights) tuple of (N,) arrays.
+        candidates: (K, 2) candidate sensing positions, m.
+        plume, sensor: the models the filter assumes.
+        grid: the decision's reading grid, or None for the default (``make_grid``; ``grid_options``
+            n_cells, k_sigma, spacing, and method / nodes_per_sigma are passed on).
+
+    Returns:
+        (K,) float64 MI values, 0 <= I <= min(H(w), H(Z)) up to rounding.
+    """
+    return information_scores(belief_or_arrays, candidates, plume, sensor, grid, **grid_options)[1]
+
+
+def predictive_entropy(
+    belief_or_arrays,
+    candidates,
+    plume: PlumeParams,
+    sensor: SensorModel,
+    grid: ReadingGrid | None = None,
+    **grid_options,
+) -> np.ndarray:
+    """Entropy H(Z_k) of the predictive distribution of one future reading at each candidate
+    (Entrotaxis), on the decision's reading grid, nats.
+
+    Arguments as for ``mutual_information``.  Returns (K,) float64, 0 <= H <= log(n_cells).
+    """
+    return information_scores(belief_or_arrays, candidates, plume, sensor, grid, want_mi=False,
+                              **grid_options)[0]

@@ -1,0 +1,246 @@
+"""The ``ste-bench`` command line.
+
+    ste-bench run --agent NAME --env ENV [--episodes N] [--workers W] [--seed S] [--out DIR]
+                  [--variant V] [--config KEY=VALUE ...] [--repair] [--no-progress]
+    ste-bench list
+    ste-bench summary DIR
+
+``run`` scores a planner on the first N (default 1000) frozen eval scenarios of the env, or on N fresh
+scenarios of the eval branch drawn with ``--seed S``; rows go to ``DIR/<env>/<planner>[__<variant>]``
+(default DIR: ``results/`` of the current directory) and an interrupted run resumes when rerun.
+
+Every bad input gives ONE line on stderr, ``ste-bench: error: <what> ...<the fix>``, exit code 2, and
+leaves existing results untouched.  Ctrl-C exits with 130 and keeps the rows written so far.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import tomllib
+from pathlib import Path
+
+EXIT_BAD_INPUT = 2
+EXIT_PLANNER_FAILED = 1
+EXIT_INTERRUPTED = 130
+
+
+class _UsageError(Exception):
+    """Raised instead of printing usage; ``main`` turns it into the one-line error."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (``ste-bench: error: ...``), not the usage block."""
+
+    def error(self, message: str):  # noqa: D102 - argparse hook
+        raise _UsageError(f"{message} (see `ste-bench {self.prog.split()[-1]} --help`)"
+                          if " " in self.prog else f"{message} (see `ste-bench --help`)")
+
+
+def _one_line(msg: str) -> str:
+    return " ".join(str(msg).split())
+
+
+def _fail(msg: str, code: int = EXIT_BAD_INPUT) -> int:
+    print(f"ste-bench: error: {_one_line(msg)}", file=sys.stderr)
+    return code
+
+
+# ----------------------------------------------------------------------------- --config parsing
+
+_BARE_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-/:]*")
+_WORDS = {"true": True, "false": False, "none": None, "null": None}
+
+
+def parse_config_value(raw: str):
+    """A ``--config`` value: a TOML value (number, true/false, "string", [array]), else a bare word.
+
+    ``True``/``False``/``None``/``null`` in any case are accepted too; a bare word (letters, digits,
+    ``_.-/:``, not starting with a digit) is a string.  Anything else raises ValueError.
+    """
+    if raw.lower() in _WORDS:
+        return _WORDS[raw.lower()]
+    try:
+        return tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        pass
+    if _BARE_WORD.fullmatch(raw):
+        return raw
+    raise ValueError(f"--config value {raw!r} does not parse: use a number, true/false, "
+                     'a bare word, a quoted "string" or a [list]')
+
+
+def parse_config(items: list[str]) -> dict:
+    """``["k=v", ...]`` -> ``{k: parsed v}``; a repeated key keeps the last value."""
+    out = {}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep or not key.isidentifier():
+            raise ValueError(f"--config {item!r} must look like KEY=VALUE (e.g. --config jitter=0.2)")
+        try:
+            out[key] = parse_config_value(raw.strip())
+        except ValueError as err:
+            raise ValueError(f"--config {key}: {err}") from None
+    return out
+
+
+# ----------------------------------------------------------------------------- printing
+
+def print_summary(df, success_radius: float, header: str, file=None) -> None:
+    """Print SR, MTD, decision time (each with a 95% CI) and counts per termination reason."""
+    from .report.metrics import summarise
+
+    out = file or sys.stdout
+    m = summarise(df)
+    sr, mtd = m["sr"], m["mtd"]
+    print(header, file=out)
+    print(f"  episodes:                 {m['n']}", file=out)
+    print(f"  SR (converged, error <= {success_radius:g} m): {sr.format(scale=100, digits=1, unit='%')}",
+          file=out)
+    print(f"  MTD over {mtd.n} successes:  {mtd.format(digits=1, unit='m')}", file=out)
+    print(f"  decision time per step:   {m['decision_mean'].format(scale=1e3, digits=3, unit='ms')}",
+          file=out)
+    print(f"  p95 decision time:        {m['decision_p95'].format(scale=1e3, digits=3, unit='ms')}", file=out)
+    reasons = ", ".join(f"{k} {v}" for k, v in m["reasons"].items()) or "none"
+    print(f"  termination:              {reasons}", file=out)
+    print("  (95% CIs: Wilson for SR, seeded percentile bootstrap otherwise)", file=out)
+
+
+# ----------------------------------------------------------------------------- commands
+
+def _cmd_run(args) -> int:
+    from .envs import load_env
+    from .runner.episode import PlannerError
+    from .runner.evaluate import Interrupted, evaluate
+    from .runner.records import load_results
+    from .sim.scenario import frozen_eval_scenarios, sample_scenarios
+
+    if args.episodes < 1:
+        return _fail(f"--episodes {args.episodes} must be >= 1")
+    if args.workers < 1:
+        return _fail(f"--workers {args.workers} must be >= 1 (number of worker processes)")
+    if args.seed is not None and args.seed < 0:
+        return _fail(f"--seed {args.seed} must be >= 0")
+    try:
+        config = parse_config(args.config)
+        env = load_env(args.env)
+        if args.seed is None:
+            scenarios = frozen_eval_scenarios(env)
+            if args.episodes > len(scenarios):
+                return _fail(f"--episodes {args.episodes} exceeds the {len(scenarios)} frozen eval scenarios "
+                             f"of {env.name}; use --episodes <= {len(scenarios)} or --seed S to draw more")
+            scenarios, source = scenarios[: args.episodes], {"kind": "frozen"}
+            where = "frozen eval set"
+        else:
+            scenarios = sample_scenarios(env, args.episodes, seed=args.seed)
+            source, where = {"kind": "seed", "seed": args.seed}, f"eval branch, seed {args.seed}"
+        result = evaluate(args.agent, config, env, scenarios, args.workers, args.out, variant=args.variant,
+                          progress=not args.no_progress, scenario_source=source, repair=args.repair)
+        df = load_results(result.run_dir)
+    except Interrupted as err:
+        print(f"ste-bench: {err}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except PlannerError as err:
+        return _fail(f"{err} (rows written before it are kept)", EXIT_PLANNER_FAILED)
+    except ValueError as err:
+        return _fail(str(err))
+    df = df[df["scenario_id"].isin(result.scenario_ids)]
+    header = (f"{df['planner'].iloc[0] if len(df) else args.agent} on {env.name} (v{env.version}), "
+              f"{where} -> {result.run_dir} [{result.n_new} new, {result.n_skipped} already there]")
+    print_summary(df, env.success_radius, header)
+    return 0
+
+
+def _cmd_list(args) -> int:
+    from .registry import planner_class, registered
+
+    rows = []
+    for name, target in registered().items():
+        try:
+            kind = "learned" if planner_class(name).needs_training else "training-free"
+        except ValueError as err:
+            kind = f"unavailable: {_one_line(err)}"
+        rows.append((name, target, kind))
+    if not rows:
+        print("no planners registered")
+        return 0
+    w0 = max(len(r[0]) for r in rows + [("name", "", "")])
+    w1 = max(len(r[1]) for r in rows + [("", "target", "")])
+    print(f"{'name':<{w0}}  {'target':<{w1}}  kind")
+    for name, target, kind in rows:
+        print(f"{name:<{w0}}  {target:<{w1}}  {kind}")
+    print("\nAny Planner subclass also runs by path: ste-bench run --agent package.module:Class --env 2")
+    return 0
+
+
+def _cmd_summary(args) -> int:
+    from .runner.records import find_results, load_results, read_manifest
+
+    path = Path(args.dir)
+    if not path.exists():
+        return _fail(f"{path} does not exist; give a results folder written by `ste-bench run`")
+    files = find_results(path)
+    if not files:
+        return _fail(f"no episodes.csv at or below {path}; give a results folder written by `ste-bench run`")
+    try:
+        for i, csv_path in enumerate(files):
+            d = csv_path.parent
+            df = load_results(csv_path)
+            manifest = read_manifest(d)
+            radius = manifest["config"]["env"]["spec"]["success_radius"] if manifest else float("nan")
+            name = f"{df['planner'].iloc[0]} on {df['env'].iloc[0]}" if len(df) else d.name
+            if i:
+                print()
+            print_summary(df, radius, f"{name} -> {d}")
+    except (ValueError, KeyError, TypeError) as err:
+        return _fail(f"cannot summarise {path}: {err}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="ste-bench", description="Benchmark source term estimation planners.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    r = sub.add_parser("run", help="evaluate a planner on an env's eval scenarios")
+    r.add_argument("--agent", required=True,
+                   help="registered name (see `ste-bench list`) or package.module:Class")
+    r.add_argument("--env", required=True, help="env1, env2 (or 1, 2), real_a, real_b, or a .toml path")
+    r.add_argument("--episodes", type=int, default=1000, help="number of scenarios (default 1000)")
+    r.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    r.add_argument("--seed", type=int, default=None,
+                   help="draw N fresh eval-branch scenarios with this seed instead of the frozen set")
+    r.add_argument("--out", default="results", help="results root (default: ./results)")
+    r.add_argument("--variant", default="default", help="label of a variant (results folder planner__V)")
+    r.add_argument("--config", action="append", default=[], metavar="KEY=VALUE",
+                   help="planner hyperparameter, repeatable (TOML value or bare word)")
+    r.add_argument("--repair", action="store_true",
+                   help="drop a truncated final row of episodes.csv (the original is backed up)")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.set_defaults(func=_cmd_run)
+
+    ls = sub.add_parser("list", help="show the registered planners")
+    ls.set_defaults(func=_cmd_list)
+
+    s = sub.add_parser("summary", help="re-print the metrics of a results folder (or every one below it)")
+    s.add_argument("dir", help="a results folder, an env folder or the results root")
+    s.set_defaults(func=_cmd_summary)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (0 ok, 1 planner failed, 2 bad input, 130 interrupted)."""
+    try:
+        args = build_parser().parse_args(argv)
+    except _UsageError as err:
+        return _fail(str(err))
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("ste-bench: interrupted; rerun the same command to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

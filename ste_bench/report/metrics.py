@@ -1,0 +1,237 @@
+"""Evaluation metrics with 95% confidence intervals: pure functions over per-episode arrays.
+
+Definitions (Sec. V-B of the CIG-RL paper, DESIGN.md section 5):
+
+* SR, success rate = k / n over n episodes with k successes.  Interval: Wilson score,
+      centre = (p + z^2/(2n)) / (1 + z^2/n),  half = z sqrt(p(1-p)/n + z^2/(4n^2)) / (1 + z^2/n),
+  with p = k/n and z = Phi^-1(1 - alpha/2) (1.959964 for 95%).  It stays inside [0, 1] and is sensible at
+  p = 0 or 1, where the normal (Wald) interval collapses.
+* MTD, mean travel distance = mean of ``distance_m`` over the successful episodes only.  Interval:
+  percentile bootstrap of the mean (``n_boot`` resamples from a seeded generator, so repeatable).
+* Decision time per step = sum_i(mean_i * n_i) / sum_i(n_i) over episodes i with n_i decisions (every
+  decision weighs the same); interval: bootstrap over episodes (episodes are the independent units).
+  The p95 row is the mean over episodes of each episode's 95th-percentile decision time (the per-step
+  times themselves are not stored), with the same bootstrap.
+* Paired comparison of planners A and B on the same scenario ids:
+  SR difference = SR_A - SR_B with a paired bootstrap interval (one resample of scenario ids for both);
+  exact McNemar test on the discordant pairs b = #(A ok, B fail), c = #(A fail, B ok):
+      p = min(1, 2 * P[Binom(b + c, 1/2) <= min(b, c)])   (p = 1 when b + c = 0);
+  MTD difference = mean(dist_A - dist_B) over the scenarios both solved, paired bootstrap interval.
+
+Every function returns NaN (and NaN bounds) where a quantity is undefined (e.g. MTD with no success).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from statistics import NormalDist
+
+import numpy as np
+
+DEFAULT_N_BOOT = 10_000
+DEFAULT_SEED = 0
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A point estimate with its confidence interval and the number of units it rests on."""
+
+    value: float
+    lo: float
+    hi: float
+    n: int
+
+    def format(self, scale: float = 1.0, digits: int = 3, unit: str = "") -> str:
+        """``value [lo, hi]`` with each number multiplied by ``scale``."""
+        if math.isnan(self.value):
+            return "n/a"
+        f = f"{{:.{digits}f}}"
+        u = f" {unit}" if unit else ""
+        return f"{f.format(self.value * scale)}{u} [{f.format(self.lo * scale)}, {f.format(self.hi * scale)}]"
+
+
+_NAN = float("nan")
+
+
+def _z(conf: float) -> float:
+    if not 0.0 < conf < 1.0:
+        raise ValueError(f"conf={conf} must lie in (0, 1)")
+    return NormalDist().inv_cdf(0.5 + conf / 2.0)
+
+
+def wilson_interval(k: int, n: int, conf: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion k/n (see the module docstring)."""
+    if n <= 0:
+        return _NAN, _NAN
+    if not 0 <= k <= n:
+        raise ValueError(f"k={k} must lie in [0, n={n}]")
+    z = _z(conf)
+    p = k / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    # At k = 0 (k = n) the bound is exactly 0 (1); say so rather than leave a 1e-17 rounding residue.
+    lo = 0.0 if k == 0 else max(0.0, centre - half)
+    hi = 1.0 if k == n else min(1.0, centre + half)
+    return lo, hi
+
+
+def success_rate(success, conf: float = 0.95) -> Estimate:
+    """SR of a (n,) bool array, with its Wilson interval."""
+    s = np.asarray(success, dtype=bool)
+    n, k = int(s.size), int(s.sum())
+    lo, hi = wilson_interval(k, n, conf)
+    return Estimate(k / n if n else _NAN, lo, hi, n)
+
+
+def _percentile_ci(samples: np.ndarray, conf: float) -> tuple[float, float]:
+    a = (1.0 - conf) / 2.0
+    lo, hi = np.quantile(samples, [a, 1.0 - a])
+    return float(lo), float(hi)
+
+
+_BLOCK = 1000  # resamples per block: bounds memory at _BLOCK * n indices for n = 1,000 episodes
+
+
+def _bootstrap(stat, n: int, n_boot: int, seed: int) -> np.ndarray:
+    """(n_boot,) values of ``stat(idx)`` for blocks of index resamples ``idx`` of shape (B, n)."""
+    if n_boot < 1:
+        raise ValueError(f"n_boot={n_boot} must be >= 1")
+    rng = np.random.default_rng(seed)
+    out = []
+    for start in range(0, n_boot, _BLOCK):
+        out.append(stat(rng.integers(0, n, size=(min(_BLOCK, n_boot - start), n))))
+    return np.concatenate(out)
+
+
+def bootstrap_mean(values, conf: float = 0.95, n_boot: int = DEFAULT_N_BOOT,
+                   seed: int = DEFAULT_SEED) -> Estimate:
+    """Mean of a (n,) array with a percentile-bootstrap interval (seeded; NaN when n = 0)."""
+    v = np.asarray(values, dtype=np.float64)
+    n = int(v.size)
+    if n == 0:
+        return Estimate(_NAN, _NAN, _NAN, 0)
+    means = _bootstrap(lambda idx: v[idx].mean(axis=1), n, n_boot, seed)
+    lo, hi = _percentile_ci(means, conf)
+    return Estimate(float(v.mean()), lo, hi, n)
+
+
+def mean_travel_distance(distance_m, success, conf: float = 0.95, n_boot: int = DEFAULT_N_BOOT,
+                         seed: int = DEFAULT_SEED) -> Estimate:
+    """MTD: mean ``distance_m`` (m) over successful episodes, with a bootstrap interval."""
+    d = np.asarray(distance_m, dtype=np.float64)
+    s = np.asarray(success, dtype=bool)
+    if d.shape != s.shape:
+        raise ValueError(f"distance_m {d.shape} and success {s.shape} must have the same shape")
+    return bootstrap_mean(d[s], conf, n_boot, seed)
+
+
+def _ratio_bootstrap(num: np.ndarray, den: np.ndarray, conf: float, n_boot: int, seed: int) -> Estimate:
+    """sum(num) / sum(den) with a bootstrap over the units (rows)."""
+    n = int(num.size)
+    if n == 0 or den.sum() <= 0:
+        return Estimate(_NAN, _NAN, _NAN, n)
+
+    def ratio(idx):
+        d = den[idx].sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(d > 0, num[idx].sum(axis=1) / d, np.nan)
+
+    ratios = _bootstrap(ratio, n, n_boot, seed)
+    ratios = ratios[np.isfinite(ratios)]
+    lo, hi = _percentile_ci(ratios, conf)
+    return Estimate(float(num.sum() / den.sum()), lo, hi, n)
+
+
+def decision_time(mean_s, n_decisions, p95_s=None, conf: float = 0.95, n_boot: int = DEFAULT_N_BOOT,
+                  seed: int = DEFAULT_SEED) -> dict[str, Estimate]:
+    """Decision time per step, in s: ``{"mean": ..., "p95": ...}`` (see the module docstring).
+
+    Args:
+        mean_s: (n,) per-episode mean decision time, s (NaN for an episode with no decision).
+        n_decisions: (n,) decisions per episode.
+        p95_s: (n,) per-episode 95th-percentile decision time, s, or None.
+    """
+    m = np.asarray(mean_s, dtype=np.float64)
+    k = np.asarray(n_decisions, dtype=np.float64)
+    keep = (k > 0) & np.isfinite(m)
+    out = {"mean": _ratio_bootstrap(m[keep] * k[keep], k[keep], conf, n_boot, seed)}
+    if p95_s is not None:
+        p = np.asarray(p95_s, dtype=np.float64)
+        out["p95"] = bootstrap_mean(p[keep & np.isfinite(p)], conf, n_boot, seed)
+    return out
+
+
+def mcnemar_exact(b: int, c: int) -> float:
+    """Two-sided exact McNemar p-value for discordant counts b and c (binomial test at 1/2)."""
+    if b < 0 or c < 0:
+        raise ValueError("discordant counts must be >= 0")
+    m = b + c
+    if m == 0:
+        return 1.0
+    tail = sum(math.comb(m, i) for i in range(min(b, c) + 1)) / 2.0**m
+    return min(1.0, 2.0 * tail)
+
+
+@dataclass(frozen=True)
+class PairedComparison:
+    """A - B on shared scenarios.  ``sr_diff`` and ``mtd_diff`` carry paired bootstrap intervals."""
+
+    n_shared: int
+    sr_a: float
+    sr_b: float
+    sr_diff: Estimate
+    a_only: int  # b: A succeeded, B failed
+    b_only: int  # c: A failed, B succeeded
+    mcnemar_p: float
+    mtd_diff: Estimate  # over scenarios both solved, m
+
+
+def paired_comparison(ids_a, success_a, distance_a, ids_b, success_b, distance_b, conf: float = 0.95,
+                      n_boot: int = DEFAULT_N_BOOT, seed: int = DEFAULT_SEED) -> PairedComparison:
+    """Compare planners A and B on the scenario ids they share (others are ignored).
+
+    Args:
+        ids_*: (n_*,) scenario ids (distinct within each planner).
+        success_*: (n_*,) bools.  distance_*: (n_*,) travel distances, m.
+    """
+    ia, ib = np.asarray(ids_a), np.asarray(ids_b)
+    for name, ids in (("A", ia), ("B", ib)):
+        if np.unique(ids).size != ids.size:
+            raise ValueError(f"planner {name} has duplicate scenario ids")
+    shared, xa, xb = np.intersect1d(ia, ib, return_indices=True)
+    sa = np.asarray(success_a, dtype=bool)[xa]
+    sb = np.asarray(success_b, dtype=bool)[xb]
+    da = np.asarray(distance_a, dtype=np.float64)[xa]
+    db = np.asarray(distance_b, dtype=np.float64)[xb]
+    n = int(shared.size)
+    b, c = int((sa & ~sb).sum()), int((~sa & sb).sum())
+    if n == 0:
+        nan_est = Estimate(_NAN, _NAN, _NAN, 0)
+        return PairedComparison(0, _NAN, _NAN, nan_est, 0, 0, 1.0, nan_est)
+    diff = sa.astype(np.float64) - sb.astype(np.float64)
+    sr_diff = bootstrap_mean(diff, conf, n_boot, seed)
+    both = sa & sb
+    mtd_diff = bootstrap_mean(da[both] - db[both], conf, n_boot, seed)
+    return PairedComparison(n, float(sa.mean()), float(sb.mean()), sr_diff, b, c, mcnemar_exact(b, c),
+                            mtd_diff)
+
+
+def summarise(df, conf: float = 0.95, n_boot: int = DEFAULT_N_BOOT, seed: int = DEFAULT_SEED) -> dict:
+    """The headline metrics of one results table (a DataFrame from ``load_results``).
+
+    Returns:
+        ``{"n", "sr", "mtd", "decision_mean", "decision_p95", "reasons"}``: Estimates (SR as a fraction,
+        MTD in m, decision times in s) and a dict reason -> episode count.
+    """
+    dt = decision_time(df["decision_time_mean_s"], df["n_decisions"], df["decision_time_p95_s"],
+                       conf, n_boot, seed)
+    return {
+        "n": len(df),
+        "sr": success_rate(df["success"], conf),
+        "mtd": mean_travel_distance(df["distance_m"], df["success"], conf, n_boot, seed),
+        "decision_mean": dt["mean"],
+        "decision_p95": dt["p95"],
+        "reasons": {str(k): int(v) for k, v in df["reason"].value_counts().sort_index().items()},
+    }

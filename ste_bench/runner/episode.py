@@ -1,0 +1,265 @@
+"""One episode of source term estimation, the loop of Sec. V-A of the CIG-RL paper.
+
+The runner owns the truth (source, plume, noise) and the particle filter; the planner only turns
+observations into headings.  One episode:
+
+1. sense at the start position and update the filter;
+2. if the filter's convergence statistic (``env.convergence_metric``) is below
+   ``env.convergence_threshold``: stop, reason ``"converged"``;
+3. if ``env.max_steps`` moves have been made: stop, reason ``"max_steps"``;
+4. ask the planner for a heading (timed: the decision time);
+5. if a move of ``step_length`` along it would leave the area: stop, reason ``"out_of_area"``
+   (the agent does not move); else move, sense, update the filter and go to 2.
+
+Convergence is checked before the step limit, so an episode whose 300th reading converges the filter
+counts as converged.
+
+Success (column ``success``) is ``converged and error_m <= env.success_radius``: an episode that ran
+out of steps or left the area did not *declare* an estimate, so it is not counted as a success even when
+its final mean happens to lie near the source.  The paper's text ("the distance between the estimated
+and true source is within 1 m") can also be read as ignoring convergence; ``error_m`` is stored in
+every row so that criterion (or any other radius) can be computed post hoc.
+
+Determinism: every random draw comes from ``Scenario.episode_rngs()`` (noise, filter, planner), so a
+row depends only on its scenario, the env spec and the planner; only the timing columns
+(``TIMING_COLUMNS``) differ between runs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from ..belief.particle_filter import ParticleFilter
+from ..envs import EnvSpec, load_env
+from ..planner import Observation, Planner, Task
+from ..sim.plume import concentration_at
+from ..sim.scenario import Scenario, frozen_eval_scenarios
+from ..sim.sensor import SensorModel
+
+#: Columns of one result row, in file order.
+ROW_COLUMNS: tuple[str, ...] = (
+    "planner",
+    "env",
+    "env_version",
+    "variant",
+    "scenario_id",
+    "episode_seed",
+    "success",
+    "converged",
+    "error_m",
+    "est_x",
+    "est_y",
+    "steps",
+    "distance_m",
+    "reason",
+    "final_stat",
+    "n_resamples",
+    "n_decisions",
+    "decision_time_mean_s",
+    "decision_time_p95_s",
+    "decision_time_max_s",
+    "wall_time_s",
+)
+#: Columns that measure time and so differ between runs; every other column is bit-for-bit repeatable.
+TIMING_COLUMNS: tuple[str, ...] = (
+    "decision_time_mean_s",
+    "decision_time_p95_s",
+    "decision_time_max_s",
+    "wall_time_s",
+)
+#: Termination reasons, in the order the loop checks them.
+REASONS: tuple[str, ...] = ("converged", "max_steps", "out_of_area")
+
+
+class PlannerError(ValueError):
+    """A planner broke the contract during an episode (e.g. returned a non-finite heading)."""
+
+
+def make_sensor(env: EnvSpec) -> SensorModel:
+    """The sensor model of ``env`` (Eq. 2); readings are not clipped at 0 (the paper's model)."""
+    return SensorModel(sigma_env=env.sigma_env, beta=env.beta)
+
+
+def make_task(env: EnvSpec, scenario: Scenario) -> Task:
+    """What the planner is told about ``scenario`` under ``env`` (no source position, no noise draws)."""
+    return Task(
+        env_name=env.name,
+        area=env.area,
+        step_length=env.step_length,
+        max_steps=env.max_steps,
+        success_radius=env.success_radius,
+        plume=scenario.plume,
+        sensor=make_sensor(env),
+        n_particles=env.n_particles,
+        q_prior=env.q_prior,
+        start=(scenario.start_x, scenario.start_y),
+        convergence_metric=env.convergence_metric,
+        convergence_threshold=env.convergence_threshold,
+    )
+
+
+def _readonly(a) -> np.ndarray:
+    v = np.asarray(a, dtype=np.float64).view()
+    v.flags.writeable = False
+    return v
+
+
+def _heading(planner: Planner, raw) -> float:
+    """Validate a planner's return value: a finite real number of radians."""
+    try:
+        h = float(raw)
+    except (TypeError, ValueError):
+        raise PlannerError(
+            f"planner {planner.name!r} ({type(planner).__name__}.act) returned {raw!r}; "
+            "act() must return a finite heading in radians"
+        ) from None
+    if not math.isfinite(h):
+        raise PlannerError(
+            f"planner {planner.name!r} ({type(planner).__name__}.act) returned a non-finite heading {h!r}; "
+            "act() must return a finite heading in radians"
+        )
+    return h
+
+
+def _loop(planner: Planner, task: Task, scenario: Scenario, headings: list[float] | None = None,
+          move_limit: int | None = None) -> dict:
+    """Run the episode loop; returns the raw outcome (see ``run_episode`` for the row)."""
+    noise_rng, filter_rng, planner_rng = scenario.episode_rngs()
+    pf = ParticleFilter(task.n_particles, task.area, task.q_prior, task.plume, task.sensor, filter_rng)
+    k = task.plume.constants()
+    limit = task.max_steps if move_limit is None else min(move_limit, task.max_steps)
+
+    def sense(x: float, y: float) -> tuple[float, bool]:
+        c = float(concentration_at(x, y, scenario.xs, scenario.ys, scenario.q, k))
+        z = task.sensor.sample(c, noise_rng)
+        return z, bool(pf.update((x, y), z))
+
+    x, y = float(scenario.start_x), float(scenario.start_y)
+    z, resampled = sense(x, y)
+    n_resamples = int(resampled)
+    planner.reset(task, planner_rng)
+    times_ns: list[int] = []
+    steps = 0
+    while True:
+        stat = float(pf.convergence_stat(task.convergence_metric))
+        if stat < task.convergence_threshold:
+            reason = "converged"
+            break
+        if steps >= limit:
+            reason = "max_steps"
+            break
+        obs = Observation(
+            step=steps,
+            position=_readonly((x, y)),
+            reading=z,
+            positions=_readonly(pf.positions),
+            readings=_readonly(pf.readings),
+            belief=pf.view(),
+        )
+        t0 = time.perf_counter_ns()
+        raw = planner.act(obs)
+        times_ns.append(time.perf_counter_ns() - t0)
+        h = _heading(planner, raw)
+        if headings is not None:
+            headings.append(h)
+        nx, ny = task.next_position((x, y), h)
+        if not task.contains(nx, ny):
+            reason = "out_of_area"
+            break
+        x, y = nx, ny
+        steps += 1
+        z, resampled = sense(x, y)
+        n_resamples += int(resampled)
+    est = np.asarray(pf.estimate(), dtype=np.float64)
+    return {
+        "reason": reason,
+        "steps": steps,
+        "final_stat": stat,
+        "est": (float(est[0]), float(est[1])),
+        "n_resamples": n_resamples,
+        "times_ns": times_ns,
+    }
+
+
+def run_episode(planner: Planner, env: EnvSpec, scenario: Scenario, variant: str = "default") -> dict:
+    """Run one episode of ``planner`` on ``scenario`` under ``env``; returns one result row.
+
+    Returns a dict with the keys of ``ROW_COLUMNS``: distances and errors in m, times in s,
+    ``steps`` = moves made, ``distance_m`` = steps * step_length, ``n_decisions`` = calls of ``act``
+    (steps, plus one when the episode ended on an out-of-area heading).  Decision-time columns are NaN
+    when the planner was never asked (the filter converged on the first reading).
+
+    Raises:
+        PlannerError: the planner returned something that is not a finite heading.
+    """
+    t_start = time.perf_counter()
+    task = make_task(env, scenario)
+    out = _loop(planner, task, scenario)
+    est_x, est_y = out["est"]
+    error = math.hypot(est_x - scenario.xs, est_y - scenario.ys)
+    converged = out["reason"] == "converged"
+    t = np.asarray(out["times_ns"], dtype=np.float64) * 1e-9
+    nan = float("nan")
+    return {
+        "planner": planner.name,
+        "env": env.name,
+        "env_version": env.version,
+        "variant": variant,
+        "scenario_id": scenario.scenario_id,
+        "episode_seed": scenario.episode_seed,
+        "success": bool(converged and error <= env.success_radius),
+        "converged": converged,
+        "error_m": error,
+        "est_x": est_x,
+        "est_y": est_y,
+        "steps": out["steps"],
+        "distance_m": out["steps"] * env.step_length,
+        "reason": out["reason"],
+        "final_stat": out["final_stat"],
+        "n_resamples": out["n_resamples"],
+        "n_decisions": int(t.size),
+        "decision_time_mean_s": float(t.mean()) if t.size else nan,
+        "decision_time_p95_s": float(np.percentile(t, 95)) if t.size else nan,
+        "decision_time_max_s": float(t.max()) if t.size else nan,
+        "wall_time_s": time.perf_counter() - t_start,
+    }
+
+
+def _probe_scenario(task: Task, seed: int) -> Scenario:
+    """A deterministic truth for a caller-supplied task: source drawn uniformly from ``seed``."""
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0x9B0BE,)))
+    x0, x1, y0, y1 = task.area
+    p = task.plume
+    return Scenario(
+        scenario_id=0,
+        xs=float(rng.uniform(x0, x1)),
+        ys=float(rng.uniform(y0, y1)),
+        q=float(0.5 * (task.q_prior[0] + task.q_prior[1])),
+        D=p.D, tau=p.tau, V=p.V, chi=p.chi,
+        start_x=float(task.start[0]),
+        start_y=float(task.start[1]),
+        episode_seed=int(seed),
+    )
+
+
+def run_probe_headings(planner: Planner, n_steps: int = 5, seed: int = 0,
+                       task: Task | None = None) -> list[float]:
+    """Headings of a short episode (at most ``n_steps`` moves), for ``check_planner``.
+
+    Without ``task``: env1's first frozen eval scenario with its episode seed replaced by ``seed``.
+    With ``task``: a source drawn from ``seed`` inside the task's area, q at the prior's midpoint.
+    The episode may end early (convergence, out of area); the headings asked so far are returned.
+    """
+    if task is None:
+        env = load_env("env1")
+        scenario = dataclasses.replace(frozen_eval_scenarios(env)[0], episode_seed=int(seed))
+        task = make_task(env, scenario)
+    else:
+        scenario = _probe_scenario(task, seed)
+    headings: list[float] = []
+    _loop(planner, task, scenario, headings=headings, move_limit=n_steps)
+    return headings

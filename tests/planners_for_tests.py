@@ -1,0 +1,93 @@
+"""Tiny planners for the runner, records, evaluate and CLI tests (loaded by path as well)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ste_bench import Planner
+
+
+@dataclass(frozen=True)
+class ConstantHeadingConfig:
+    """Attributes:
+    heading: the heading returned at every step, rad.
+    """
+
+    heading: float = math.pi
+
+
+class ConstantHeading(Planner):
+    """Always the same heading (default pi: due -x), so a start near x_min leaves the area."""
+
+    name = "constant_heading"
+
+    def __init__(self, **config):
+        self.cfg = ConstantHeadingConfig(**config)
+
+    def act(self, obs):
+        return self.cfg.heading
+
+
+class GoWest(Planner):
+    """Heads -x with no config at all (exercises the path-loading route)."""
+
+    name = "go_west"
+
+    def act(self, obs):
+        return math.pi
+
+
+class Circler(Planner):
+    """Turns by a random amount each step: stays mostly inside, uses the planner rng."""
+
+    name = "circler"
+
+    def reset(self, task, rng):
+        super().reset(task, rng)
+        self.h = 0.0
+
+    def act(self, obs):
+        self.h += 1.0 + 0.5 * self.rng.standard_normal()
+        return self.h
+
+
+class ReturnsNaNLater(Planner):
+    """A valid heading first, NaN at the third decision."""
+
+    name = "nan_later"
+
+    def act(self, obs):
+        return math.nan if obs.step >= 2 else 0.5
+
+
+class ReturnsText(Planner):
+    name = "returns_text"
+
+    def act(self, obs):
+        return "north"
+
+
+@dataclass(frozen=True)
+class InterruptAfterConfig:
+    """Attributes:
+    episodes: episodes that finish before the simulated Ctrl-C.
+    """
+
+    episodes: int = 2
+
+
+class InterruptAfter(Circler):
+    """Simulates Ctrl-C (KeyboardInterrupt) at the start of episode ``episodes + 1`` (in-process runs)."""
+
+    name = "interrupt_after"
+
+    def __init__(self, **config):
+        self.cfg = InterruptAfterConfig(**config)
+        self.n_reset = 0
+
+    def reset(self, task, rng):
+        self.n_reset += 1
+        if self.n_reset > self.cfg.episodes:
+            raise KeyboardInterrupt
+        super().reset(task, rng)

@@ -1,0 +1,103 @@
+"""Metrics against hand-computed values (formulas in ste_bench/report/metrics.py)."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ste_bench.report import metrics as M
+
+
+def test_wilson_interval_hand_values():
+    # 8/10: the textbook Wilson 95% interval (0.4902, 0.9433).
+    lo, hi = M.wilson_interval(8, 10)
+    assert lo == pytest.approx(0.490162, abs=1e-6) and hi == pytest.approx(0.943318, abs=1e-6)
+    # 0/n: lower bound 0, upper bound z^2 / (n + z^2).
+    z = 1.959963984540054
+    lo, hi = M.wilson_interval(0, 10)
+    assert lo == 0.0 and hi == pytest.approx(z * z / (10 + z * z))
+    lo, hi = M.wilson_interval(10, 10)
+    assert hi == 1.0 and lo == pytest.approx(1 - z * z / (10 + z * z))
+    assert all(math.isnan(v) for v in M.wilson_interval(0, 0))
+    with pytest.raises(ValueError):
+        M.wilson_interval(11, 10)
+
+
+def test_success_rate():
+    e = M.success_rate([True] * 8 + [False] * 2)
+    assert e.value == 0.8 and e.n == 10
+    assert (e.lo, e.hi) == M.wilson_interval(8, 10)
+
+
+def test_bootstrap_mean_is_seeded_and_brackets_the_mean():
+    v = np.arange(20.0)
+    a = M.bootstrap_mean(v, seed=3)
+    assert a == M.bootstrap_mean(v, seed=3)
+    assert a.value == 9.5 and a.lo < 9.5 < a.hi
+    # Constant data: the interval collapses to the point.
+    c = M.bootstrap_mean([4.0] * 7)
+    assert (c.value, c.lo, c.hi) == (4.0, 4.0, 4.0)
+    assert math.isnan(M.bootstrap_mean([]).value)
+
+
+def test_mtd_uses_successes_only():
+    d = [10.0, 20.0, 1000.0, 30.0]
+    s = [True, True, False, True]
+    e = M.mean_travel_distance(d, s, n_boot=2000)
+    assert e.value == 20.0 and e.n == 3 and 10.0 <= e.lo <= e.hi <= 30.0
+    assert math.isnan(M.mean_travel_distance([5.0], [False]).value)
+
+
+def test_decision_time_weights_each_decision_equally():
+    # episode A: 1 decision of 1 s; episode B: 3 decisions averaging 3 s -> (1 + 9) / 4 = 2.5 s.
+    dt = M.decision_time([1.0, 3.0, float("nan")], [1, 3, 0], [1.0, 5.0, float("nan")], n_boot=500)
+    assert dt["mean"].value == 2.5 and dt["mean"].n == 2
+    assert 1.0 <= dt["mean"].lo <= dt["mean"].hi <= 3.0
+    assert dt["p95"].value == 3.0  # mean of the per-episode p95s
+
+
+def test_mcnemar_exact_hand_values():
+    assert M.mcnemar_exact(0, 0) == 1.0
+    assert M.mcnemar_exact(1, 5) == pytest.approx(14 / 64)  # 2 * (C(6,0) + C(6,1)) / 2^6
+    assert M.mcnemar_exact(0, 6) == pytest.approx(2 / 64)
+    assert M.mcnemar_exact(3, 3) == 1.0
+
+
+def test_paired_comparison_on_shared_ids():
+    ids_a = [0, 1, 2, 3, 4, 5]
+    sa = [True, True, True, False, True, True]
+    da = [10.0, 12.0, 14.0, 99.0, 20.0, 30.0]
+    ids_b = [5, 4, 3, 2, 1, 0, 77]  # other order, one id A lacks
+    sb = [False, True, True, False, True, True, True]
+    db = [1.0, 16.0, 50.0, 1.0, 10.0, 8.0, 1.0]
+    c = M.paired_comparison(ids_a, sa, da, ids_b, sb, db, n_boot=2000)
+    assert c.n_shared == 6
+    assert c.sr_a == pytest.approx(5 / 6) and c.sr_b == pytest.approx(4 / 6)
+    assert c.sr_diff.value == pytest.approx(1 / 6)
+    # A-only: ids 2 and 5; B-only: id 3.
+    assert (c.a_only, c.b_only) == (2, 1) and c.mcnemar_p == pytest.approx(1.0)
+    # both solved: ids 0 (10-8), 1 (12-10), 4 (20-16) -> mean diff 8/3.
+    assert c.mtd_diff.value == pytest.approx(8 / 3) and c.mtd_diff.n == 3
+    assert c.sr_diff.lo <= c.sr_diff.value <= c.sr_diff.hi
+
+
+def test_paired_comparison_rejects_duplicate_ids():
+    with pytest.raises(ValueError, match="duplicate"):
+        M.paired_comparison([1, 1], [True, True], [1, 1], [1], [True], [1])
+
+
+def test_summarise_and_format():
+    df = pd.DataFrame({
+        "success": [True, False, True, True],
+        "distance_m": [10.0, 600.0, 20.0, 30.0],
+        "decision_time_mean_s": [1e-3, 2e-3, 1e-3, 1e-3],
+        "decision_time_p95_s": [2e-3, 3e-3, 2e-3, 2e-3],
+        "n_decisions": [5, 300, 10, 15],
+        "reason": ["converged", "max_steps", "converged", "converged"],
+    })
+    m = M.summarise(df, n_boot=500)
+    assert m["n"] == 4 and m["sr"].value == 0.75 and m["mtd"].value == 20.0
+    assert m["reasons"] == {"converged": 3, "max_steps": 1}
+    assert m["sr"].format(scale=100, digits=1, unit="%").startswith("75.0 %")
+    assert M.Estimate(float("nan"), 0, 0, 0).format() == "n/a"

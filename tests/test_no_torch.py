@@ -1,0 +1,28 @@
+"""Importing ste_bench or running a training-free planner must never import torch (or gymnasium)."""
+
+import subprocess
+import sys
+import textwrap
+
+
+def test_import_and_training_free_episode_do_not_import_torch():
+    code = textwrap.dedent(
+        """
+        import sys
+        import ste_bench
+        from ste_bench.envs import load_env
+        from ste_bench.registry import make_planner, registered
+        from ste_bench.runner.episode import run_episode
+        from ste_bench.sim.scenario import frozen_eval_scenarios
+        env = load_env("env1").replace(max_steps=5, n_particles=200)
+        scenario = frozen_eval_scenarios(env)[0]
+        names = [n for n in registered() if n in ("random_heading", "head_to_estimate", "infotaxis", "entrotaxis")]
+        for name in names:
+            run_episode(make_planner(name), env, scenario)
+        bad = [m for m in ("torch", "gymnasium", "stable_baselines3") if m in sys.modules]
+        print("LOADED:" + ",".join(bad))
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "LOADED:\n" in out.stdout, out.stdout
