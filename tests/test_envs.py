@@ -79,7 +79,8 @@ def test_custom_toml_file(tmp_path):
 
     text = resources.files("ste_bench.envs").joinpath("env1.toml").read_text()
     path = tmp_path / "mine.toml"
-    path.write_text(text.replace('name = "env1"', 'name = "mine"').replace("sigma_env = 0.4", "sigma_env = 0.3"))
+    custom = text.replace('name = "env1"', 'name = "mine"').replace("sigma_env = 0.4", "sigma_env = 0.3")
+    path.write_text(custom)
     env = load_env(str(path))
     assert env.name == "mine" and env.sigma_env == 0.3
     broken = tmp_path / "broken.toml"

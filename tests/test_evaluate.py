@@ -86,3 +86,15 @@ def test_variant_goes_into_folder_and_rows(tmp_path):
                    progress=False)
     assert res.run_dir.name == "circler__fast"
     assert list(records.load_results(res.run_dir)["variant"]) == ["fast"]
+
+
+def test_planner_error_in_a_worker_reaches_the_caller(tmp_path):
+    from ste_bench.runner.episode import PlannerError
+
+    env = ENV.replace(convergence_threshold=1e-9)
+    with pytest.raises(PlannerError, match="nan_later"):
+        evaluate("tests.planners_for_tests:ReturnsNaNLater", {}, env, SCENARIOS[:3], workers=2,
+                 out_dir=tmp_path, progress=False)
+    d = records.run_dir(tmp_path, "env1", "nan_later")
+    assert records.read_manifest(d)["runs"][-1]["status"] == "failed"
+    assert len(records.load_results(d)) == 0

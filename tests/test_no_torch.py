@@ -16,7 +16,8 @@ def test_import_and_training_free_episode_do_not_import_torch():
         from ste_bench.sim.scenario import frozen_eval_scenarios
         env = load_env("env1").replace(max_steps=5, n_particles=200)
         scenario = frozen_eval_scenarios(env)[0]
-        names = [n for n in registered() if n in ("random_heading", "head_to_estimate", "infotaxis", "entrotaxis")]
+        free = ("random_heading", "head_to_estimate", "infotaxis", "entrotaxis")
+        names = [n for n in registered() if n in free]
         for name in names:
             run_episode(make_planner(name), env, scenario)
         bad = [m for m in ("torch", "gymnasium", "stable_baselines3") if m in sys.modules]

@@ -35,9 +35,9 @@ import math
 import numpy as np
 
 from .._jit import njit
-from ..sim._fastmath import fast_exp
-from ..sim.plume import K_INV_4PI_D, K_INV_LAMBDA, K_R_MIN, K_WIND_X, K_WIND_Y, PlumeParams, _conc
-from ..sim.sensor import SensorModel, _loglik
+from ..sim._fastmath import fast_exp, fast_log
+from ..sim.plume import K_INV_4PI_D, K_INV_LAMBDA, K_R_MIN, K_WIND_X, K_WIND_Y, PlumeParams
+from ..sim.sensor import HALF_LOG_2PI, RESIDUAL_CLAMP, SensorModel
 from .view import BeliefView
 
 #: Dimension of theta = (x, y, q) for the kernel-density bandwidth rule.
@@ -50,7 +50,36 @@ def optimal_bandwidth(n: int, d: int = THETA_DIM) -> float:
     return (4.0 / (d + 2)) ** (1.0 / (d + 4)) * n ** (-1.0 / (d + 4))
 
 
+#: Readings are clamped to +-Z_CLAMP before the fused likelihood so z * r cannot overflow; any
+#: |z| that large is already far past RESIDUAL_CLAMP, so the result is unchanged.
+Z_CLAMP = 1e150
+
+
 # --------------------------------------------------------------------------------------------- kernels
+@njit(inline="always")
+def _fused_loglik(px, py, z, xs, ys, qs, inv_4pi_d, wind_x, wind_y, inv_lambda, r_min, sigma_env2, beta2):
+    """log p(z | xs, ys, qs) (Eq. 1 + Eq. 3) with one division instead of three.
+
+    With A = q e^(expo) / (4 pi D) the prediction is C = A / r, and
+        sigma_T^2 = (sigma_env^2 r^2 + beta^2 A^2) / r^2 = N / r^2,   (z - C)^2 = (z r - A)^2 / r^2,
+    so ll = -(M / N + log(N / r^2)) / 2 - log(2 pi) / 2 with M = (z r - A)^2; both ratios come from the
+    single reciprocal 1 / (N r^2).  Divisions (and sqrt) dominate the vectorised loop's cost, so this
+    is ~1.4x faster than ``_loglik(z, _conc(...))``; it equals it to rounding (tests/ compare both).
+    The residual clamp of ``sim.sensor`` applies as |z r - A| <= RESIDUAL_CLAMP r.
+    """
+    dx = px - xs
+    dy = py - ys
+    r = max(math.sqrt(dx * dx + dy * dy), r_min)
+    a = qs * inv_4pi_d * fast_exp(wind_x * dx - wind_y * dy - r * inv_lambda)
+    lim = RESIDUAL_CLAMP * r
+    dr = min(max(z * r - a, -lim), lim)
+    r2 = r * r
+    nn = sigma_env2 * r2 + beta2 * a * a
+    inv = 1.0 / (nn * r2)
+    # (r2 * inv) = 1 / N and (nn * inv) = 1 / r^2: grouped so no intermediate can overflow.
+    return -0.5 * (dr * dr * (r2 * inv) + fast_log(nn * (nn * inv))) - HALF_LOG_2PI
+
+
 @njit
 def _update_kernel(px, py, z, x, y, q, k, sigma_env2, beta2, lw_in, hist_ll, lw_out, w_out):
     """Weight update for one reading; returns the ESS of the new weights.
@@ -65,10 +94,11 @@ def _update_kernel(px, py, z, x, y, q, k, sigma_env2, beta2, lw_in, hist_ll, lw_
     n = x.shape[0]
     inv_4pi_d, wind_x, wind_y = k[K_INV_4PI_D], k[K_WIND_X], k[K_WIND_Y]
     inv_lambda, r_min = k[K_INV_LAMBDA], k[K_R_MIN]
+    z = min(max(z, -Z_CLAMP), Z_CLAMP)
     # Pass 1 has no reduction, so it vectorises; the max and sum live in their own loops.
     for i in range(n):
-        c = _conc(px, py, x[i], y[i], q[i], inv_4pi_d, wind_x, wind_y, inv_lambda, r_min)
-        ll = _loglik(z, c, sigma_env2, beta2)
+        ll = _fused_loglik(px, py, z, x[i], y[i], q[i], inv_4pi_d, wind_x, wind_y, inv_lambda, r_min,
+                           sigma_env2, beta2)
         hist_ll[i] += ll
         lw_out[i] = lw_in[i] + ll
     m = lw_out[0]
@@ -136,10 +166,10 @@ def _history_loglik(cx, cy, cq, pos, zs, t_len, k, sigma_env2, beta2, out):
     for t in range(t_len):
         px = pos[t, 0]
         py = pos[t, 1]
-        z = zs[t]
+        z = min(max(zs[t], -Z_CLAMP), Z_CLAMP)
         for j in range(m):
-            c = _conc(px, py, cx[j], cy[j], cq[j], inv_4pi_d, wind_x, wind_y, inv_lambda, r_min)
-            out[j] += _loglik(z, c, sigma_env2, beta2)
+            out[j] += _fused_loglik(px, py, z, cx[j], cy[j], cq[j], inv_4pi_d, wind_x, wind_y, inv_lambda,
+                                    r_min, sigma_env2, beta2)
 
 
 @njit
