@@ -8,7 +8,8 @@ Convention for adding a benchmark (any file ``benchmarks/test_bench_*.py``):
 * one pytest-benchmark ``group`` per operation, named "<op>" (``benchmark.group = "concentration"`` or
   ``@pytest.mark.benchmark(group="concentration")``);
 * inside the group, the implementations are parametrised ids: the benchmark name ends with
-  ``[numpy]`` for the NumPy twin and ``[numba]`` (or ``[numba-<variant>]``) for the fast kernels;
+  ``[numpy]`` for the NumPy twin and ``[numba]`` (or ``[numba-<variant>]``) for the fast kernels; as
+  the last of several ids (``[infotaxis-numpy]``, ``[infotaxis-numba-table]``) works too;
 * the target goes into ``benchmark.extra_info``: ``"target_ratio"`` (min numpy/numba median ratio)
   and/or ``"target_max_s"`` (max numba median, seconds); or into ``TARGETS`` below by group name.
 
@@ -40,7 +41,8 @@ TARGETS: dict[str, tuple[float | None, float | None]] = {
     "entrotaxis decision": (10.0, 1e-3),
 }
 
-_IMPL = re.compile(r"\[(numpy|numba[^\]]*)\]$")
+# The implementation is the last parametrised id: "...[numpy]", "...[numba-table]", "...[x-numba]".
+_IMPL = re.compile(r"[\[-](numpy|numba(?:-[^\]]*)?)\]$")
 LAST_RUN = Path(__file__).with_name("last_run.md")
 
 

@@ -1,7 +1,8 @@
 """The ``ste-bench`` command line.
 
     ste-bench run --agent NAME --env ENV [--episodes N] [--workers W] [--seed S] [--out DIR]
-                  [--variant V] [--config KEY=VALUE ...] [--repair] [--no-progress]
+                  [--variant V] [--config KEY=VALUE ...] [--env-set KEY=VALUE ...] [--repair]
+                  [--no-progress]
     ste-bench list
     ste-bench summary DIR
 
@@ -86,6 +87,36 @@ def parse_config(items: list[str]) -> dict:
     return out
 
 
+#: EnvSpec fields that shape scenario sampling: changing one invalidates the frozen eval set.
+_SCENARIO_FIELDS = ("x_range", "y_range", "start", "source", "q_range", "tau_range", "D_range", "V_range",
+                    "chi_deg_range")
+
+
+def apply_env_overrides(env, items: list[str], frozen: bool):
+    """``--env-set KEY=VALUE`` overrides of EnvSpec fields (e.g. convergence_metric=normalised_std).
+
+    Fields that shape scenario sampling are refused with the frozen set (its scenarios were drawn
+    under the preset's ranges); draw fresh scenarios with ``--seed S`` to change them.
+    """
+    if not items:
+        return env
+    try:
+        changes = parse_config(items)
+    except ValueError as err:
+        raise ValueError(str(err).replace("--config", "--env-set")) from None
+    fields = env.to_dict()
+    for key, value in changes.items():
+        if key not in fields or key in ("name", "version", "description"):
+            editable = ", ".join(k for k in fields if k not in ("name", "version", "description"))
+            raise ValueError(f"--env-set {key}: not an editable env field; choose one of {editable}")
+        if frozen and key in _SCENARIO_FIELDS:
+            raise ValueError(f"--env-set {key} changes how scenarios are drawn, so the frozen eval set no "
+                             "longer fits; add --seed S to draw fresh scenarios under the new value")
+        if isinstance(value, list):
+            changes[key] = tuple(value)
+    return env.replace(**changes)
+
+
 # ----------------------------------------------------------------------------- printing
 
 def print_summary(df, success_radius: float, header: str, file=None) -> None:
@@ -125,7 +156,7 @@ def _cmd_run(args) -> int:
         return _fail(f"--seed {args.seed} must be >= 0")
     try:
         config = parse_config(args.config)
-        env = load_env(args.env)
+        env = apply_env_overrides(load_env(args.env), args.env_set, frozen=args.seed is None)
         if args.seed is None:
             scenarios = frozen_eval_scenarios(env)
             if args.episodes > len(scenarios):
@@ -215,6 +246,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--variant", default="default", help="label of a variant (results folder planner__V)")
     r.add_argument("--config", action="append", default=[], metavar="KEY=VALUE",
                    help="planner hyperparameter, repeatable (TOML value or bare word)")
+    r.add_argument("--env-set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override an env field, repeatable (e.g. convergence_metric=normalised_std); "
+                        "recorded in the manifest")
     r.add_argument("--repair", action="store_true",
                    help="drop a truncated final row of episodes.csv (the original is backed up)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")

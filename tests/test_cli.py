@@ -149,3 +149,20 @@ def test_python_dash_m_and_exit_code_in_a_subprocess(tmp_path):
     assert run.returncode == 2
     assert run.stderr.count("\n") == 1 and run.stderr.startswith("ste-bench: error: unknown planner")
     assert not (tmp_path / "results").exists()
+
+
+def test_env_set_overrides_are_validated():
+    from ste_bench.cli import apply_env_overrides
+    from ste_bench.envs import load_env
+
+    env = load_env("env1")
+    changed = apply_env_overrides(env, ["convergence_metric=normalised_std", "q_prior=[0.0, 4000.0]"], frozen=True)
+    assert changed.convergence_metric == "normalised_std" and changed.q_prior == (0.0, 4000.0)
+    assert changed.fingerprint() != env.fingerprint()
+    with pytest.raises(ValueError, match="not an editable env field"):
+        apply_env_overrides(env, ["nonsense=1"], frozen=True)
+    with pytest.raises(ValueError, match="--seed S"):
+        apply_env_overrides(env, ["D_range=[1.0, 2.0]"], frozen=True)
+    assert apply_env_overrides(env, ["D_range=[1.0, 2.0]"], frozen=False).D_range == (1.0, 2.0)
+    with pytest.raises(ValueError, match="convergence_metric"):
+        apply_env_overrides(env, ["convergence_metric=furlongs"], frozen=True)

@@ -63,8 +63,9 @@ def _fused_loglik(px, py, z, xs, ys, qs, inv_4pi_d, wind_x, wind_y, inv_lambda, 
     With A = q e^(expo) / (4 pi D) the prediction is C = A / r, and
         sigma_T^2 = (sigma_env^2 r^2 + beta^2 A^2) / r^2 = N / r^2,   (z - C)^2 = (z r - A)^2 / r^2,
     so ll = -(M / N + log(N / r^2)) / 2 - log(2 pi) / 2 with M = (z r - A)^2; both ratios come from the
-    single reciprocal 1 / (N r^2).  Divisions (and sqrt) dominate the vectorised loop's cost, so this
-    is ~1.4x faster than ``_loglik(z, _conc(...))``; it equals it to rounding (tests/ compare both).
+    single reciprocal 1 / (N r^2).  Packed divisions and the sqrt are the slowest instructions of the
+    vectorised loop, so fewer of them matter; the result equals ``_loglik(z, _conc(...))`` to
+    rounding (the tests compare it with the NumPy twin at rtol 1e-10 or tighter).
     The residual clamp of ``sim.sensor`` applies as |z r - A| <= RESIDUAL_CLAMP r.
     """
     dx = px - xs

@@ -1,0 +1,151 @@
+"""Vectorisable complementary error function and normal CDF for the information kernels.
+
+Why this module exists: the llvmlite build here has no SVML, so ``math.erfc`` inside an njit loop is a
+scalar libm call that stops LLVM from vectorising the particle loops around it (reference/SPEED.md
+lesson 1).  ``erfc_pos`` below uses only add/mul/div, min/select and ``fast_exp`` from
+``ste_bench.sim._fastmath`` (itself mul/add/bit casts), so it inlines into packed AVX code.
+
+Formula (Numerical Recipes 3rd ed., Sec. 6.2.2, ``Erf::erfccheb``): for z >= 0,
+    erfc(z) = t exp(-z^2 + sum_k c_k T_k(ty) - c_0 / 2),   t = 2 / (2 + z),  ty = 4 t - 2,
+a Chebyshev series in t (Clenshaw recurrence) that is accurate for all z >= 0 with ONE formula, so a
+vector lane never needs a branch.  The series is truncated at 24 of NR's 28 coefficients: the four
+dropped ones are below 2e-15 and change the result by < 2e-15 relative (measured).
+
+Accuracy (measured against ``math.erfc`` in ``tests/test_special.py`` on a dense grid):
+    * |x| <= 6.02 (the range the information kernels use, |t| <= 8.5 standard deviations):
+      max relative error 1.2e-14 for erfc(x), x >= 0; for x < 0, erfc(x) = 2 - erfc(-x) is
+      accurate to 1 ulp of 2.
+    * 6 < x <= 26.5 (erfc(26.5) ~ 1e-307, just above underflow): max relative error 1.7e-13; the growth
+      is the rounding of z^2 in the exponent (relative error ~ z^2 * 1.1e-16, erfc's own condition).
+    * x > 26.6: returns 0.0 (the true value underflows), never NaN; x < -6 returns 2.0 - tiny.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .._jit import njit
+from ..sim._fastmath import fast_exp
+
+# NR3 Erf::cof[0..23]; entries 24..27 (|c| < 2e-15) are dropped (module docstring).
+_C0 = -1.3026537197817094
+_C = (6.4196979235649026e-1, 1.9476473204185836e-2, -9.561514786808631e-3, -9.46595344482036e-4,
+      3.66839497852761e-4, 4.2523324806907e-5, -2.0278578112534e-5, -1.624290004647e-6,
+      1.303655835580e-6, 1.5626441722e-8, -8.5238095915e-8, 6.529054439e-9, 5.059343495e-9,
+      -9.91364156e-10, -2.27365122e-10, 9.6467911e-11, 2.394038e-12, -6.886027e-12, 8.94487e-13,
+      3.13092e-13, -1.12708e-13, 3.81e-16, 7.106e-15)
+# Beyond this erfc(z) < 1e-310: clamping keeps z^2 finite (fastmath assumes no inf) and the result 0.
+_Z_CLAMP = 27.0
+_INV_SQRT2 = 1.0 / math.sqrt(2.0)
+
+
+@njit(inline="always")
+def erfc_pos(z):
+    """erfc(z) for z >= 0 (relative error < 1.2e-14 for z <= 6, < 1.7e-13 to underflow); branch-free."""
+    z = min(z, _Z_CLAMP)
+    t = 2.0 / (2.0 + z)
+    ty = 4.0 * t - 2.0
+    # Clenshaw recurrence for sum_{k>=1} c_k T_k(ty / 2), written out so it stays straight-line code.
+    d = 0.0
+    dd = 0.0
+    tmp = d
+    d = ty * d - dd + _C[22]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[21]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[20]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[19]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[18]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[17]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[16]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[15]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[14]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[13]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[12]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[11]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[10]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[9]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[8]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[7]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[6]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[5]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[4]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[3]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[2]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[1]
+    dd = tmp
+    tmp = d
+    d = ty * d - dd + _C[0]
+    dd = tmp
+    return t * fast_exp(-z * z + 0.5 * (_C0 + ty * d) - dd)
+
+
+@njit(inline="always")
+def erfc(x):
+    """erfc(x) for any finite x: erfc_pos(|x|), reflected as 2 - erfc(-x) for x < 0 (branch-free)."""
+    r = erfc_pos(abs(x))
+    return 2.0 - r if x < 0.0 else r
+
+
+@njit(inline="always")
+def normal_cdf(t):
+    """Phi(t) = erfc(-t / sqrt 2) / 2, each tail from its own small erfc (no 1 - 1e-17 cancellation)."""
+    half = 0.5 * erfc_pos(abs(t) * _INV_SQRT2)
+    return 1.0 - half if t > 0.0 else half
+
+
+@njit
+def erfc_array(x, out):
+    """``out[i] = erfc(x[i])`` for (N,) float64 arrays (tests and benchmarks)."""
+    for i in range(x.shape[0]):
+        out[i] = erfc(x[i])
+
+
+@njit
+def normal_cdf_array(t, out):
+    """``out[i] = normal_cdf(t[i])`` for (N,) float64 arrays (tests and benchmarks)."""
+    for i in range(t.shape[0]):
+        out[i] = normal_cdf(t[i])
+
+
+__all__ = ["erfc", "erfc_pos", "normal_cdf", "erfc_array", "normal_cdf_array"]
