@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ste_bench.sim._fastmath import exp_array, log_array
+from ste_bench.sim._fastmath import exp_array, log_array, sum_log_blocked
 
 # Documented bounds (see the _fastmath module docstring), with a little headroom.
 EXP_RTOL_NEAR = 1e-15  # x in [-10, 0]
@@ -57,3 +57,25 @@ def test_log_edge_cases():
                   np.nextafter(1.0, 0.0), np.finfo(np.float64).tiny, np.finfo(np.float64).max, 1e-24])
     np.testing.assert_allclose(_log(x), np.log(x), rtol=LOG_RTOL, atol=3e-16)
     assert _log(np.array([1.0]))[0] == 0.0
+
+
+@pytest.mark.parametrize("block", [1, 8, 16, 64])
+def test_blocked_log_product_equals_sum_of_logs(block):
+    """sum_i log x_i via one log per block of mantissa products (the history-loop trick), extremes too."""
+    rng = np.random.default_rng(2)
+    tiny, huge = np.finfo(np.float64).tiny, np.finfo(np.float64).max
+    cases = [
+        10.0 ** rng.uniform(-300, 300, 1000),
+        rng.uniform(0.5, 2.0, 1000),
+        np.full(500, tiny),  # a product of these would underflow at once
+        np.full(500, huge),  # ... or overflow
+        np.full(300, 1e-24),  # sigma_env^2 at MIN_SIGMA_ENV
+        np.concatenate([np.full(100, 1e-300), np.full(100, 1e300)]),
+        np.nextafter(2.0, 0.0) * np.ones(64),  # mantissas just below 2: largest product per block
+        np.array([1.0]),
+    ]
+    for x in cases:
+        logs = np.log(x)
+        ref, scale = float(np.sum(logs)), float(np.sum(np.abs(logs)))  # scale: cancelling sums too
+        got = sum_log_blocked(x, block)
+        assert abs(got - ref) <= 1e-13 * max(scale, 1.0), (x[:3], got, ref)

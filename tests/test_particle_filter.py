@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from ste_bench.belief.particle_filter import (
     ParticleFilter,
+    _history_loglik,
     _resample_move_kernel,
     _systematic_indices,
     _update_kernel,
@@ -118,6 +119,25 @@ def test_resample_move_matches_twin():
     assert got[4] == ref[4] and got[4] > 0
     for a, b in zip(got[:4], ref[:4], strict=True):
         np.testing.assert_allclose(a, b, rtol=RTOL)
+
+
+@pytest.mark.parametrize("t_len", [0, 1, 15, 16, 17, 37, 300])
+@pytest.mark.parametrize(("sigma_env", "beta", "q_max", "z_scale"), [(0.4, 0.25, 5e3, 1.0),
+                                                                     (1e-12, 0.0, 1e6, 1e90),
+                                                                     (1e-12, 1.0, 1e60, 1e3)])
+def test_blocked_history_loglik_matches_twin(t_len, sigma_env, beta, q_max, z_scale):
+    """The history loop's one-log-per-block sum equals the per-reading sum, across block edges and
+    for extreme noise levels, release rates and readings (s2 from 1e-24 to ~1e115)."""
+    rng = np.random.default_rng(t_len)
+    n = 300
+    pos, z = _history(rng, t_len)
+    z = z * z_scale
+    x, y, q = rng.uniform(0, 60, n), rng.uniform(0, 60, n), rng.uniform(0, q_max, n)
+    got = np.empty(n)
+    _history_loglik(x, y, q, np.ascontiguousarray(pos), z, t_len, PLUME.constants(), sigma_env**2, beta**2,
+                    got)
+    ref = history_loglik_np(x, y, q, pos, z, PLUME_ARGS, sigma_env, beta)
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
 
 
 def test_whole_filter_matches_numpy_twin():

@@ -148,4 +148,73 @@ def normal_cdf_array(t, out):
         out[i] = normal_cdf(t[i])
 
 
-__all__ = ["erfc", "erfc_pos", "normal_cdf", "erfc_array", "normal_cdf_array"]
+# ----------------------------------------------------------------------------------------------------
+# Kernel-range normal tail: |t| <= T_CUT standard deviations only (cheaper than ``erfc_pos``)
+# ----------------------------------------------------------------------------------------------------
+
+#: Beyond |t| > T_CUT the normal tail is < Phi(-8.5) = 9.5e-18, below eps/2 relative to 1:
+#: ``normal_tail`` returns 0 there (the information kernels treat such cells as empty).
+T_CUT = 8.5
+# Fit domain of the polynomial: z = |t| / sqrt 2 in [0, _Z_FIT], _Z_FIT > T_CUT / sqrt 2 = 6.0104.
+_Z_FIT = 6.05
+_T_LO = 2.0 / (2.0 + _Z_FIT)
+_U_SCALE = 2.0 / (1.0 - _T_LO)
+# g(u) = log(erfc(z) / t) + z^2 as a degree-18 polynomial in u = (t - _T_LO) * _U_SCALE - 1 in [-1, 1]
+# (t = 2 / (2 + z), the NR variable): the Chebyshev interpolant at 19 nodes of math.erfc values,
+# converted to monomials (well conditioned here: all |coefficients| < 0.52).  Horner in u needs 18 FMAs
+# instead of the 46 flops of the 24-term Clenshaw sum, with no loss over this domain (measured).
+_P = (-0.5025036018240648, 0.5163561945230292, 0.005728107119982076, -0.021661631756879334,
+      0.0004764341389971267, 0.0020539798759952425, -0.00033147296940338436, -0.0001991561858996773,
+      8.265605877042971e-05, 9.480413004344482e-06, -1.3935631017521868e-05, 2.129636527570256e-06,
+      1.4671523345929186e-06, -7.120722799706864e-07, -1.7181590512911123e-08, 1.0762339809987589e-07,
+      -2.4648933934881116e-08, -7.762226136707651e-09, 3.49025772026691e-09)
+
+
+@njit(inline="always")
+def normal_tail(t):
+    """Q(|t|) = Phi(-|t|) = erfc(|t| / sqrt 2) / 2, the smaller tail of the standard normal at t.
+
+    Relative error < 1.5e-14 for |t| <= T_CUT (``tests/test_special.py``); exactly 0.0 for |t| > T_CUT.
+    Phi(t) itself is ``1 - Q`` for t > 0 and ``Q`` otherwise; keeping the tail lets callers difference
+    two upper-tail CDF values without the 1 - (1 - eps) cancellation.  Branch-free.
+    """
+    a = abs(t)
+    z = min(a, T_CUT) * _INV_SQRT2
+    tt = 2.0 / (2.0 + z)
+    u = (tt - _T_LO) * _U_SCALE - 1.0
+    # Estrin's scheme: the same polynomial as Horner, but a dependency chain of 5 FMAs instead of 18,
+    # so the out-of-order core overlaps the lanes' work (Horner was latency-bound: 3.5 vs 2.x ns).
+    u2 = u * u
+    u4 = u2 * u2
+    u8 = u4 * u4
+    u16 = u8 * u8
+    a0 = _P[0] + _P[1] * u
+    a1 = _P[2] + _P[3] * u
+    a2 = _P[4] + _P[5] * u
+    a3 = _P[6] + _P[7] * u
+    a4 = _P[8] + _P[9] * u
+    a5 = _P[10] + _P[11] * u
+    a6 = _P[12] + _P[13] * u
+    a7 = _P[14] + _P[15] * u
+    a8 = _P[16] + _P[17] * u
+    b0 = a0 + a1 * u2
+    b1 = a2 + a3 * u2
+    b2 = a4 + a5 * u2
+    b3 = a6 + a7 * u2
+    b4 = a8 + _P[18] * u2
+    c0 = b0 + b1 * u4
+    c1 = b2 + b3 * u4
+    p = (c0 + c1 * u8) + b4 * u16
+    q = 0.5 * tt * fast_exp(p - z * z)
+    return 0.0 if a > T_CUT else q
+
+
+@njit
+def normal_tail_array(t, out):
+    """``out[i] = normal_tail(t[i])`` for (N,) float64 arrays (tests and benchmarks)."""
+    for i in range(t.shape[0]):
+        out[i] = normal_tail(t[i])
+
+
+__all__ = ["T_CUT", "erfc", "erfc_pos", "normal_cdf", "normal_tail", "erfc_array", "normal_cdf_array",
+           "normal_tail_array"]

@@ -49,8 +49,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import njit
+from ..sim._fastmath import fast_log
 from ..sim.plume import PlumeParams, concentration_kernel
 from ..sim.sensor import SensorModel
+from ._special import T_CUT, normal_tail
 from .view import BeliefView
 
 #: Default number of reading cells (including the two open end cells).
@@ -65,7 +67,9 @@ DEFAULT_NODES_PER_SIGMA = 20.0
 
 # Beyond |t| > _T_CUT standard deviations the normal CDF is 0 or 1 to double precision
 # (Phi(-8.5) = 9.5e-18 < eps/2 relative to 1), so the erfc call is skipped there.
-_T_CUT = 8.5
+_T_CUT = T_CUT
+# log(max(p, _TINY)) keeps fast_log in its normal-double domain; p = 0 then contributes 0 * log = 0.
+_TINY = 1e-300
 _INV_SQRT2 = 1.0 / math.sqrt(2.0)
 
 
@@ -197,53 +201,149 @@ def _concentrations_kernel(xs, ys, qs, cand, k, out):
         concentration_kernel(cand[c, 0], cand[c, 1], xs, ys, qs, k, out[c])
 
 
+@njit(inline="always")
+def _edge_pass(e, c, inv_s, w, q_prev, up_prev, want_cond):
+    """One interior edge b_j for a contiguous run of (sorted) particles: returns this edge's cell
+    (j) contributions (sum_i w_i P_ij, sum_i w_i P_ij log P_ij) and advances each particle's CDF state.
+
+    State per particle: q_prev = the smaller normal tail at the previous edge, up_prev = 1.0 when that
+    edge was above C_i (t > 0).  P_ij = F_j - F_{j-1} is then formed from the two tails directly when
+    both edges are above C_i (q_{j-1} - q_j), so upper-tail cells keep their relative accuracy instead
+    of the 1 - (1 - eps) cancellation.  Arithmetic selects only, no branches: the loop vectorises.
+    Arguments are slices starting at index 0, so Numba's negative-index wraparound (which turns the
+    loads and stores into gathers/scatters and blocks SIMD) is provably not needed.
+    """
+    pj = 0.0
+    hj = 0.0
+    for i in range(c.shape[0]):
+        t = (e - c[i]) * inv_s[i]
+        q = normal_tail(t)
+        up = 1.0 if t > 0.0 else 0.0
+        f = q + up * (1.0 - 2.0 * q)  # Phi(t)
+        uv = up_prev[i]
+        qv = q_prev[i]
+        p = max(uv * (qv - q) + (1.0 - uv) * (f - qv), 0.0)
+        q_prev[i] = q
+        up_prev[i] = up
+        wp = w[i] * p
+        pj += wp
+        if want_cond:  # loop-invariant: LLVM unswitches it; Entrotaxis skips the log entirely
+            hj += wp * fast_log(max(p, _TINY))
+    return pj, hj
+
+
+@njit(inline="always")
+def _close_pass(w, q_prev, up_prev, want_cond):
+    """Particles whose CDF reaches 1 (to double precision) at this edge: their remaining mass
+    1 - F_{j-1} lies in the current cell.  Returns (sum w P, sum w P log P) over the run."""
+    pj = 0.0
+    hj = 0.0
+    for i in range(w.shape[0]):
+        uv = up_prev[i]
+        qv = q_prev[i]
+        p = uv * qv + (1.0 - uv) * (1.0 - qv)
+        wp = w[i] * p
+        pj += wp
+        if want_cond:
+            hj += wp * fast_log(max(p, _TINY))
+    return pj, hj
+
+
 @njit
 def _cell_scores_kernel(conc, w, sigma_env2, beta2, edges, want_cond, out_hz, out_hcond, scratch):
-    """For each candidate k (row of ``conc``): H(Z_k) into out_hz[k] and, when ``want_cond``,
-    sum_i w_i H(Z_k | theta_i) into out_hcond[k].  ``scratch`` is an (n_cells,) work array.
+    """For each candidate k (row of ``conc``, (K, N)): H(Z_k) into out_hz[k] and, when ``want_cond``,
+    sum_i w_i H(Z_k | theta_i) into out_hcond[k] (nats).  ``scratch`` is an (n_cells,) work array.
 
-    Per particle the CDF is evaluated once per interior edge; edges further than _T_CUT sigma from
-    C_i give 0 or 1 exactly (to double precision) and skip erfc, and the loop over edges stops once
-    the CDF has reached 1.
+    Layout (SPEED.md lesson 1): edges outer, particles inner, so every inner loop is a long, contiguous,
+    branch-free run over particles.  A particle's CDF is 0 at every edge below C_i - T_CUT sigma_i and
+    1 above C_i + T_CUT sigma_i (Phi(-8.5) < eps/2), so only the edges of its window
+    [j0_i, j1_i) need the normal tail.  Particles are counting-sorted by j0_i; then at edge j the
+    particles with j0 <= j form a prefix [0, b_j) and those whose window (and every earlier particle's
+    window) has closed form a prefix [0, a_j), so the edge is evaluated for the run [a_j, b_j) only.
+    Particles in that run whose window already closed are evaluated exactly anyway (the tail is 0 for
+    them), so the ranges only save work and never change a value.  Work per candidate is
+    O(N n_edges) compares for the windows plus ~O(N x window) normal tails.
     """
     n_edges = edges.shape[0]
-    n_cells = n_edges + 1
+    n = conc.shape[1]
     pbar = scratch
+    cs = np.empty(n)
+    inv = np.empty(n)
+    lo = np.empty(n)
+    hi = np.empty(n)
+    j0f = np.empty(n)
+    j1f = np.empty(n)
+    sc = np.empty(n)
+    si = np.empty(n)
+    sw = np.empty(n)
+    sj0 = np.empty(n, np.int64)
+    q_prev = np.empty(n)
+    up_prev = np.empty(n)
+    hist = np.empty(n_edges + 2, np.int64)
+    b_run = np.empty(n_edges, np.int64)
+    a_run = np.empty(n_edges + 2, np.int64)
     for kk in range(conc.shape[0]):
-        for j in range(n_cells):
-            pbar[j] = 0.0
-        hcond = 0.0
-        for i in range(conc.shape[1]):
-            wi = w[i]
-            if wi <= 0.0:
-                continue
+        for i in range(n):
             ci = conc[kk, i]
-            inv_s = 1.0 / math.sqrt(sigma_env2 + beta2 * ci * ci)
-            f_prev = 0.0  # Phi at b_0 = -inf
-            hi = 0.0
-            # Cells entirely below C_i - _T_CUT sigma_i hold no mass: start at the first edge above.
-            j = np.searchsorted(edges, ci - _T_CUT / inv_s)
-            while j < n_edges:
-                t = (edges[j] - ci) * inv_s
-                if t > _T_CUT:
-                    break
-                f = 0.5 * math.erfc(-t * _INV_SQRT2)
-                p = f - f_prev
-                if p > 0.0:
-                    pbar[j] += wi * p
-                    if want_cond:  # Entrotaxis needs no per-particle entropy: skip the log
-                        hi -= p * math.log(p)
-                f_prev = f
-                j += 1
-            # The remaining mass 1 - f_prev lies in cell j (the cell above the last edge visited).
-            p = 1.0 - f_prev
-            if p > 0.0:
-                pbar[j] += wi * p
-                if want_cond:
-                    hi -= p * math.log(p)
-            hcond += wi * hi
+            s = math.sqrt(sigma_env2 + beta2 * ci * ci)
+            cs[i] = ci
+            inv[i] = 1.0 / s
+            lo[i] = ci - _T_CUT * s
+            hi[i] = ci + _T_CUT * s
+            j0f[i] = 0.0
+            j1f[i] = 0.0
+        # Window of each particle by counting edges (vectorised over particles; a binary search per
+        # particle is scalar and costs more at 50 edges).
+        for j in range(n_edges):
+            e = edges[j]
+            for i in range(n):
+                j0f[i] += 1.0 if e < lo[i] else 0.0
+                j1f[i] += 1.0 if e <= hi[i] else 0.0
+        # Counting sort by j1 (stable), gathering the particle data into contiguous sorted arrays.
+        # hist[m] becomes the number of particles with j1 < m: those with j1 = j (CDF 1 from edge j
+        # on) are the run [hist[j], hist[j + 1]) and close into cell j.
+        for m in range(n_edges + 2):
+            hist[m] = 0
+        for i in range(n):
+            hist[int(j1f[i]) + 1] += 1
+        for m in range(1, n_edges + 2):
+            hist[m] += hist[m - 1]
+        for m in range(n_edges + 2):
+            a_run[m] = hist[m]
+        for i in range(n):
+            m = int(j1f[i])
+            d = hist[m]
+            hist[m] = d + 1
+            sc[d] = cs[i]
+            si[d] = inv[i]
+            sw[d] = w[i]
+            sj0[d] = int(j0f[i])
+            q_prev[d] = 0.0  # F = 0 below the window
+            up_prev[d] = 0.0
+        # b_run[j]: the sorted particles from b_run[j] on all start after edge j (suffix min of j0 > j).
+        ptr = n
+        run_min = n_edges + 1
+        for j in range(n_edges - 1, -1, -1):
+            while ptr > 0 and min(run_min, sj0[ptr - 1]) > j:
+                run_min = min(run_min, sj0[ptr - 1])
+                ptr -= 1
+            b_run[j] = ptr
+        hcond = 0.0
+        for j in range(n_edges + 1):
+            a0 = a_run[j]
+            a1 = a_run[j + 1]
+            pj, hj = _close_pass(sw[a0:a1], q_prev[a0:a1], up_prev[a0:a1], want_cond)
+            if j < n_edges:
+                b1 = b_run[j]
+                if b1 > a1:
+                    p2, h2 = _edge_pass(edges[j], sc[a1:b1], si[a1:b1], sw[a1:b1], q_prev[a1:b1],
+                                        up_prev[a1:b1], want_cond)
+                    pj += p2
+                    hj += h2
+            pbar[j] = pj
+            hcond -= hj
         hz = 0.0
-        for j in range(n_cells):
+        for j in range(n_edges + 1):
             if pbar[j] > 0.0:
                 hz -= pbar[j] * math.log(pbar[j])
         out_hz[kk] = hz

@@ -35,7 +35,13 @@ import math
 import numpy as np
 
 from .._jit import njit
-from ..sim._fastmath import fast_exp, fast_log
+from ..sim._fastmath import (
+    fast_biased_exponent,
+    fast_exp,
+    fast_log,
+    fast_mantissa,
+    log_of_split_product,
+)
 from ..sim.plume import K_INV_4PI_D, K_INV_LAMBDA, K_R_MIN, K_WIND_X, K_WIND_Y, PlumeParams
 from ..sim.sensor import HALF_LOG_2PI, RESIDUAL_CLAMP, SensorModel
 from .view import BeliefView
@@ -151,26 +157,61 @@ def _systematic_indices(w, u0, idx):
         idx[j] = i
 
 
+#: Readings per block of the history loop: one ``fast_log`` per (block, particle) instead of one per
+#: (reading, particle); the mantissa product stays in [1, 2**LOG_BLOCK), far from under/overflow.
+LOG_BLOCK = 16
+
+
 @njit
 def _history_loglik(cx, cy, cq, pos, zs, t_len, k, sigma_env2, beta2, out):
     """out[j] = sum_t log p(z_t | cx[j], cy[j], cq[j]) over the first ``t_len`` readings (Eq. 1 + 3).
 
     Readings in the outer loop and particles in the inner loop: a long, reduction-free, vectorised
-    inner loop; the per-particle sum is accumulated in ``out`` in reading order, exactly as the
-    incremental sums in ``_update_kernel`` are, so cached and recomputed values agree bit for bit.
+    inner loop.  Each term is ``_fused_loglik``'s, -((z - C)^2 / s2 + log s2) / 2 - log(2 pi) / 2, but
+    the log is taken once per block of ``LOG_BLOCK`` readings: sum_t log s2_t = log prod_t s2_t, with
+    the product kept as an exact mantissa/exponent split (``_fastmath.log_of_split_product``) so it
+    cannot under/overflow for any s2 (s2 >= sigma_env^2 >= 1e-24 is normal).  That removes the log
+    polynomial and its division from the hot loop (~1.6x faster); the result agrees with summing
+    ``_fused_loglik`` (the cached values of ``_update_kernel``) to ~1e-14 relative, well inside the
+    tests' rtol 1e-10 against the NumPy twin.
     """
     m = cx.shape[0]
     inv_4pi_d, wind_x, wind_y = k[K_INV_4PI_D], k[K_WIND_X], k[K_WIND_Y]
     inv_lambda, r_min = k[K_INV_LAMBDA], k[K_R_MIN]
+    mant = np.empty(m)
+    expo = np.empty(m, dtype=np.int64)
     for j in range(m):
         out[j] = 0.0
-    for t in range(t_len):
-        px = pos[t, 0]
-        py = pos[t, 1]
-        z = min(max(zs[t], -Z_CLAMP), Z_CLAMP)
+    t0 = 0
+    while t0 < t_len:
+        t1 = min(t0 + LOG_BLOCK, t_len)
         for j in range(m):
-            out[j] += _fused_loglik(px, py, z, cx[j], cy[j], cq[j], inv_4pi_d, wind_x, wind_y, inv_lambda,
-                                    r_min, sigma_env2, beta2)
+            mant[j] = 1.0
+            expo[j] = 0
+        for t in range(t0, t1):
+            px = pos[t, 0]
+            py = pos[t, 1]
+            z = min(max(zs[t], -Z_CLAMP), Z_CLAMP)
+            for j in range(m):
+                # Same arithmetic as _fused_loglik, minus the log.
+                dx = px - cx[j]
+                dy = py - cy[j]
+                r = max(math.sqrt(dx * dx + dy * dy), r_min)
+                a = cq[j] * inv_4pi_d * fast_exp(wind_x * dx - wind_y * dy - r * inv_lambda)
+                lim = RESIDUAL_CLAMP * r
+                dr = min(max(z * r - a, -lim), lim)
+                r2 = r * r
+                nn = sigma_env2 * r2 + beta2 * a * a
+                inv = 1.0 / (nn * r2)
+                s2 = nn * (nn * inv)  # sigma_T^2 = N / r^2
+                out[j] -= 0.5 * (dr * dr * (r2 * inv))
+                mant[j] *= fast_mantissa(s2)
+                expo[j] += fast_biased_exponent(s2)
+        nb = t1 - t0
+        c = -HALF_LOG_2PI * nb
+        for j in range(m):
+            out[j] += c - 0.5 * log_of_split_product(mant[j], expo[j], nb)
+        t0 = t1
 
 
 @njit

@@ -130,6 +130,57 @@ def fast_log(x):
     return ef * LN2_HI + (2.0 * s + (s * s2 * p + ef * LN2_LO))
 
 
+#: Biased exponent of 1.0 in the IEEE-754 double format.
+EXP_BIAS = 1023
+
+
+@njit(inline="always")
+def fast_mantissa(x):
+    """Mantissa m in [1, 2) of a positive, finite, normal double: x = m * 2**(e - EXP_BIAS).
+
+    Pair with ``fast_biased_exponent``; both are bit operations only (vectorisable, exact).
+    """
+    return _i64_as_f64((_f64_as_i64(x) & 0x000FFFFFFFFFFFFF) | 0x3FF0000000000000)
+
+
+@njit(inline="always")
+def fast_biased_exponent(x):
+    """Biased exponent field e (int64) of a positive, finite, normal double: x = m * 2**(e - EXP_BIAS)."""
+    return _f64_as_i64(x) >> 52
+
+
+@njit(inline="always")
+def log_of_split_product(mant_prod, exp_sum, count):
+    """log(prod_t x_t) from the product of ``count`` mantissas and the sum of their biased exponents.
+
+    ``sum_t log x_t`` for positive normal x_t computed with ONE ``fast_log`` per block: each x_t is split
+    exactly into m_t * 2**(e_t - EXP_BIAS) (``fast_mantissa``, ``fast_biased_exponent``), the m_t in
+    [1, 2) are multiplied (no under/overflow while count <= 1000: the product lies in [1, 2**count))
+    and the integer exponents summed.  The error is count * 1.1e-16 relative in the mantissa product,
+    i.e. about count * 1.1e-16 absolute in the log (tests/test_fastmath.py checks 1e-13 for count 64).
+    """
+    ef = float(exp_sum - EXP_BIAS * count)
+    return fast_log(mant_prod) + ef * LN2_HI + ef * LN2_LO
+
+
+@njit
+def sum_log_blocked(x, block):
+    """sum_i log x[i] with one ``fast_log`` per ``block`` values (reference use of the split helpers)."""
+    total = 0.0
+    n = x.shape[0]
+    i0 = 0
+    while i0 < n:
+        i1 = min(i0 + block, n)
+        pm = 1.0
+        es = 0
+        for i in range(i0, i1):
+            pm *= fast_mantissa(x[i])
+            es += fast_biased_exponent(x[i])
+        total += log_of_split_product(pm, es, i1 - i0)
+        i0 = i1
+    return total
+
+
 @njit
 def exp_array(x, out):
     """``out[i] = fast_exp(x[i])`` for (N,) float64 arrays (used by tests and benchmarks)."""
@@ -144,4 +195,7 @@ def log_array(x, out):
         out[i] = fast_log(x[i])
 
 
-__all__ = ["fast_exp", "fast_log", "exp_array", "log_array"]
+__all__ = [
+    "EXP_BIAS", "fast_exp", "fast_log", "fast_mantissa", "fast_biased_exponent", "log_of_split_product",
+    "sum_log_blocked", "exp_array", "log_array",
+]
