@@ -1,15 +1,22 @@
-"""One Infotaxis / Entrotaxis decision (N = 2000 particles, 4 headings, 50 reading cells) against the
-plain-NumPy twin in the same run.
+"""One Infotaxis / Entrotaxis decision (N = 2000 particles, 4 headings, 50 reading cells) against a
+vectorised plain-NumPy implementation of the same decision in the same run.
 
-Groups: "infotaxis decision" and "entrotaxis decision"; ids "[numpy]" (tests/reference twin: full
-(K, N, n_cells) cell-probability arrays; NumPy has no erf ufunc and scipy is not a dependency, so it
-uses ``math.erfc`` through ``np.frompyfunc``), "[numba]" (the default exact kernel) and "[numba-table]"
-(the tabulated method).  Targets (issue "Infotaxis and Entrotaxis"): >= 10x over NumPy and <= 1 ms.
+Groups: "infotaxis decision" and "entrotaxis decision"; ids:
+
+* "[numpy]": ``tests.reference.numpy_information.decision_np`` -- candidates, feasibility, the default
+  asinh grid (``make_grid_np``), then ``scores_vectorised``: whole-array NumPy over (4 candidates x
+  2000 particles x 49 edges) -- Eq. 1 concentrations, the normal CDF through ``erfc_np`` (the
+  Numerical Recipes Chebyshev erfc, 28 coefficients, Clenshaw on arrays, relative error ~1e-14; NumPy
+  has no erf ufunc and scipy is not a dependency), cell probabilities with open end cells, one einsum
+  for p(z) and, for Infotaxis only, the sum_i w_i H(Z | theta_i) term (Entrotaxis skips its logs, as
+  the kernel does); no Python loop over particles, edges or cells.  (The literal ``math.erfc`` twins
+  stay in tests/reference for the correctness tests; they are not timed here.)
+* "[numba]": the planner's default exact kernel; "[numba-table]": the tabulated method.
+
+Targets (issue "Infotaxis and Entrotaxis"): >= 10x over NumPy and <= 1 ms.
 
 Run: ``make bench`` or ``NUMBA_NUM_THREADS=1 .venv/bin/pytest benchmarks/test_bench_information.py``.
 """
-
-import math
 
 import numpy as np
 import pytest
@@ -44,29 +51,15 @@ def _setup():
     return task, obs
 
 
-def _numpy_decision(task, obs, score):
-    """The same decision rule in plain NumPy: candidates, feasibility, grid, scores, argmax."""
-    h = 2 * math.pi * np.arange(4) / 4
-    cand = np.asarray(obs.position) + task.step_length * np.c_[np.cos(h), np.sin(h)]
-    x0, x1, y0, y1 = task.area
-    inside = (cand[:, 0] >= x0) & (cand[:, 0] <= x1) & (cand[:, 1] >= y0) & (cand[:, 1] <= y1)
-    b = obs.belief
-    c = ref.concentrations_np(b.x, b.y, b.q, cand[inside], task.plume)
-    edges = ref.make_grid_np(c, task.sensor)
-    hz, mi = ref.scores_np(b.x, b.y, b.q, b.weights, cand[inside], task.plume, task.sensor, edges)
-    s = mi if score == "mi" else hz
-    return float(h[inside][np.argmax(s)])
-
-
 @pytest.mark.parametrize("impl", ["numpy", "numba", "numba-table"])
 @pytest.mark.parametrize("planner_cls", [Infotaxis, Entrotaxis], ids=["infotaxis", "entrotaxis"])
 def test_decision(benchmark, planner_cls, impl):
     task, obs = _setup()
     benchmark.group = f"{planner_cls.name} decision"
     score = "mi" if planner_cls is Infotaxis else "hz"
-    expected = _numpy_decision(task, obs, score)
+    expected = ref.decision_np(task, obs, score)
     if impl == "numpy":
-        heading = benchmark(_numpy_decision, task, obs, score)
+        heading = benchmark(ref.decision_np, task, obs, score)
     else:
         planner = planner_cls(method="table" if impl == "numba-table" else "exact")
         planner.reset(task, np.random.default_rng(0))

@@ -160,3 +160,33 @@ def test_table_method_picks_the_same_move_as_exact_on_random_beliefs():
             else:
                 raced += 1
     assert agree >= 30  # most trials are clear decisions, so the check has teeth
+
+
+def test_vectorised_numpy_erfc_matches_math_erfc():
+    x = np.r_[np.linspace(-40.0, 40.0, 40_001), 0.0, -0.0, 1e300, -1e300]
+    got = ref.erfc_np(x)
+    want = np.array([math.erfc(v) for v in x])
+    assert not np.isnan(got).any()
+    normal = np.abs(x) <= 26.5  # erfc(26.5) ~ 2e-307; beyond, the values are (sub)normal-underflow
+    assert np.allclose(got[normal], want[normal], rtol=2e-13, atol=0)
+    assert np.allclose(got[np.abs(x) < 6.02], want[np.abs(x) < 6.02], rtol=1.2e-14, atol=0)
+    assert np.all(np.abs(got[~normal] - want[~normal]) < 1e-306)
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("kind", ["prior", "cluster"])
+def test_vectorised_numpy_reference_equals_the_kernel_scores(seed, kind):
+    """The benchmarks' "[numpy]" twin computes the kernel's H(Z) and MI (rtol 1e-9)."""
+    rng = np.random.default_rng(seed)
+    x, y, q, w = random_belief(rng, kind=kind)
+    sensor = SENSOR if seed % 2 == 0 else SensorModel(sigma_env=2.0, beta=0.0)
+    hz, mi, grid = information_scores((x, y, q, w), CANDIDATES, PLUME, sensor)
+    hz_v, mi_v = ref.scores_vectorised(x, y, q, w, CANDIDATES, PLUME, sensor, grid.edges)
+    assert np.allclose(hz_v, hz, rtol=1e-9, atol=1e-12)
+    assert np.allclose(mi_v, mi, rtol=1e-9, atol=1e-12)
+    hz_only, nan_mi = ref.scores_vectorised(x, y, q, w, CANDIDATES, PLUME, sensor, grid.edges,
+                                            want_mi=False)
+    assert np.array_equal(hz_only, hz_v) and np.all(np.isnan(nan_mi))
+    # Its default grid is the kernel's default grid.
+    c = ref.concentrations_np(x, y, q, CANDIDATES, PLUME)
+    assert np.allclose(ref.make_grid_np(c, sensor), grid.edges, rtol=1e-10, atol=1e-10)

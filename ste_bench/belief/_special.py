@@ -13,11 +13,14 @@ dropped ones are below 2e-15 and change the result by < 2e-15 relative (measured
 
 Accuracy (measured against ``math.erfc`` in ``tests/test_special.py`` on a dense grid):
     * |x| <= 6.02 (the range the information kernels use, |t| <= 8.5 standard deviations):
-      max relative error 1.2e-14 for erfc(x), x >= 0; for x < 0, erfc(x) = 2 - erfc(-x) is
-      accurate to 1 ulp of 2.
-    * 6 < x <= 26.5 (erfc(26.5) ~ 1e-307, just above underflow): max relative error 1.7e-13; the growth
-      is the rounding of z^2 in the exponent (relative error ~ z^2 * 1.1e-16, erfc's own condition).
-    * x > 26.6: returns 0.0 (the true value underflows), never NaN; x < -6 returns 2.0 - tiny.
+      max relative error 1.2e-14 for erfc(x), x >= 0 (measured 1.04e-14); for x < 0,
+      erfc(x) = 2 - erfc(-x) lies in [1, 2] and is accurate to 4 ulp of 2.0 absolute (1.8e-15
+      relative).  x = 0 is not special-cased: erfc(0) = 1 + 7 ulp.
+    * 6 < x <= 26.55 (erfc(26.55) ~ 1.6e-308, the last normal doubles): max relative error 2e-13
+      (measured 1.82e-13); the growth is the rounding of z^2 in the exponent (relative error
+      ~ z^2 * 1.1e-16, erfc's own condition).
+    * 26.55 < x < 26.6: the true value is subnormal; the result is 0.0 or within 2.3e-308 of it.
+    * x >= 26.6: returns 0.0 (the true value underflows), never NaN; x <= -6 returns exactly 2.0.
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ _INV_SQRT2 = 1.0 / math.sqrt(2.0)
 
 @njit(inline="always")
 def erfc_pos(z):
-    """erfc(z) for z >= 0 (relative error < 1.2e-14 for z <= 6, < 1.7e-13 to underflow); branch-free."""
+    """erfc(z) for z >= 0 (relative error < 1.2e-14 for z <= 6.02, < 2e-13 to underflow); branch-free."""
     z = min(z, _Z_CLAMP)
     t = 2.0 / (2.0 + z)
     ty = 4.0 * t - 2.0
@@ -129,7 +132,11 @@ def erfc(x):
 
 @njit(inline="always")
 def normal_cdf(t):
-    """Phi(t) = erfc(-t / sqrt 2) / 2, each tail from its own small erfc (no 1 - 1e-17 cancellation)."""
+    """Phi(t) = erfc(-t / sqrt 2) / 2, each tail from its own small erfc (no 1 - 1e-17 cancellation).
+
+    Relative error < 2e-14 for |t| <= 8.5, < 3e-13 for -37.4 <= t < -8.5; 0.0 below ~ -37.6, exactly 1.0
+    for t >= 8.5 (``tests/test_special.py``).
+    """
     half = 0.5 * erfc_pos(abs(t) * _INV_SQRT2)
     return 1.0 - half if t > 0.0 else half
 
@@ -174,7 +181,8 @@ _P = (-0.5025036018240648, 0.5163561945230292, 0.005728107119982076, -0.02166163
 def normal_tail(t):
     """Q(|t|) = Phi(-|t|) = erfc(|t| / sqrt 2) / 2, the smaller tail of the standard normal at t.
 
-    Relative error < 1.5e-14 for |t| <= T_CUT (``tests/test_special.py``); exactly 0.0 for |t| > T_CUT.
+    Relative error < 3.5e-14 for |t| <= T_CUT (measured 3.14e-14, ``tests/test_special.py``); exactly
+    0.0 for |t| > T_CUT.
     Phi(t) itself is ``1 - Q`` for t > 0 and ``Q`` otherwise; keeping the tail lets callers difference
     two upper-tail CDF values without the 1 - (1 - eps) cancellation.  Branch-free.
     """

@@ -1,4 +1,6 @@
-"""Infotaxis behaviour on hand-built beliefs with a known right move (DESIGN.md section 6, item 7)."""
+"""Infotaxis and Entrotaxis behaviour on hand-built beliefs with a known right move (DESIGN.md section 6,
+item 7).  Every test runs for both planners (the ``planner_cls`` fixture): they share the candidate skeleton
+(``ste_bench.belief.candidates``) and, on these beliefs, the right move."""
 
 import math
 
@@ -6,14 +8,21 @@ import numpy as np
 import pytest
 
 from ste_bench import make_planner
+from ste_bench.baselines.entrotaxis import Entrotaxis, EntrotaxisConfig
 from ste_bench.baselines.infotaxis import Infotaxis, InfotaxisConfig
+from ste_bench.belief.candidates import InformationPlannerConfig
 from ste_bench.belief.view import BeliefView
 from ste_bench.planner import Observation, Task
 from ste_bench.sim.plume import PlumeParams
 from ste_bench.sim.sensor import SensorModel
 
 EAST, NORTH, WEST, SOUTH = 0, 1, 2, 3
-PLANNER = Infotaxis
+CONFIGS = {Infotaxis: InfotaxisConfig, Entrotaxis: EntrotaxisConfig}
+
+
+@pytest.fixture(params=[Infotaxis, Entrotaxis], ids=["infotaxis", "entrotaxis"])
+def planner_cls(request):
+    return request.param
 
 
 def make_task(area=(0.0, 60.0, 0.0, 60.0), step=2.0, V=0.0, chi=0.0):
@@ -32,8 +41,8 @@ def make_obs(position, x, y, q, w=None):
                        belief=belief)
 
 
-def planner(task, seed=0, **cfg):
-    p = PLANNER(**cfg)
+def planner(cls, task, seed=0, **cfg):
+    p = cls(**cfg)
     p.reset(task, np.random.default_rng(seed))
     return p
 
@@ -43,70 +52,81 @@ def cluster(rng, cx, cy, n=1000, spread=2.0):
 
 
 @pytest.mark.parametrize("wind", [(0.0, 0.0), (2.0, math.pi / 2)])
-def test_all_mass_to_the_north_heads_north(wind):
+def test_all_mass_to_the_north_heads_north(wind, planner_cls):
     rng = np.random.default_rng(0)
     task = make_task(V=wind[0], chi=wind[1])
-    p = planner(task)
+    p = planner(planner_cls, task)
     heading = p.act(make_obs((30.0, 30.0), *cluster(rng, 30.0, 42.0)))
     assert heading == pytest.approx(math.pi / 2)
     assert np.argmax(p.last_scores) == NORTH
 
 
-def test_mass_to_the_east_with_eight_headings_heads_east():
+def test_mass_to_the_east_with_eight_headings_heads_east(planner_cls):
     rng = np.random.default_rng(1)
-    p = planner(make_task(), n_headings=8)
+    p = planner(planner_cls, make_task(), n_headings=8)
     heading = p.act(make_obs((30.0, 30.0), *cluster(rng, 42.0, 30.0)))
     assert heading == pytest.approx(0.0)
     assert p.last_scores.shape == (8,)
 
 
-def test_mirror_symmetric_belief_gives_mirrored_candidates_equal_scores():
+def test_mirror_symmetric_belief_gives_mirrored_candidates_equal_scores(planner_cls):
     rng = np.random.default_rng(2)
     x, y, q = cluster(rng, 36.0, 40.0, n=500, spread=4.0)
     # Mirror the cloud about x = 30 (the agent's x); wind along y keeps the plume model symmetric.
     obs = make_obs((30.0, 30.0), np.r_[x, 60.0 - x], np.r_[y, y], np.r_[q, q])
-    p = planner(make_task(V=1.5, chi=0.0))
+    p = planner(planner_cls, make_task(V=1.5, chi=0.0))
     p.act(obs)
     s = p.last_scores
     assert s[EAST] == pytest.approx(s[WEST], rel=1e-10, abs=1e-12)
     assert s[NORTH] != pytest.approx(s[SOUTH], rel=1e-6)
 
 
-def test_candidates_outside_the_area_are_never_chosen():
+def test_candidates_outside_the_area_are_never_chosen(planner_cls):
     rng = np.random.default_rng(3)
     task = make_task()
     # Agent in the south-west corner; the mass lies just beyond it, where only leaving moves point.
     x, y, q = cluster(rng, 0.3, 0.3, n=500, spread=0.2)
     for seed in range(5):
-        p = planner(task, seed=seed)
+        p = planner(planner_cls, task, seed=seed)
         heading = p.act(make_obs((1.0, 1.0), x, y, q))
         assert task.contains(*task.next_position((1.0, 1.0), heading))
         assert p.last_scores[WEST] == -np.inf and p.last_scores[SOUTH] == -np.inf
 
 
-def test_when_every_move_leaves_it_heads_for_the_centre():
+def test_when_every_move_leaves_it_heads_for_the_centre(planner_cls):
     task = make_task(area=(0.0, 1.0, 0.0, 1.0), step=5.0)
-    p = planner(task)
+    p = planner(planner_cls, task)
     heading = p.act(make_obs((0.1, 0.1), [0.5, 0.6], [0.5, 0.6], [100.0, 200.0]))
     assert heading == pytest.approx(math.pi / 4)
     assert np.all(p.last_scores == -np.inf)
 
 
-def test_ties_are_broken_with_the_planner_rng_reproducibly():
+def test_ties_are_broken_with_the_planner_rng_reproducibly(planner_cls):
     rng = np.random.default_rng(4)
     x, y, q = cluster(rng, 30.0, 30.0, n=250, spread=5.0)
     # Symmetric under both mirrors through the agent: all four candidates tie (no wind).
     xs, ys, qs = np.r_[x, 60 - x, x, 60 - x], np.r_[y, y, 60 - y, 60 - y], np.r_[q, q, q, q]
     obs = make_obs((30.0, 30.0), xs, ys, qs)
-    chosen = [planner(make_task(), seed=s).act(obs) for s in range(16)]
+    chosen = [planner(planner_cls, make_task(), seed=s).act(obs) for s in range(16)]
     assert len({round(h, 9) for h in chosen}) > 1
-    assert chosen == [planner(make_task(), seed=s).act(obs) for s in range(16)]
+    assert chosen == [planner(planner_cls, make_task(), seed=s).act(obs) for s in range(16)]
 
 
-def test_registry_and_config():
-    p = make_planner(PLANNER.name, n_headings=8, heading_offset=0.1)
-    assert isinstance(p, PLANNER) and p.config()["n_headings"] == 8
+def test_registry_and_config(planner_cls):
+    p = make_planner(planner_cls.name, n_headings=8, heading_offset=0.1)
+    assert isinstance(p, planner_cls) and p.config()["n_headings"] == 8
     assert np.allclose(p.headings, 0.1 + 2 * np.pi * np.arange(8) / 8)
-    assert InfotaxisConfig().n_headings == 4
+    assert CONFIGS[planner_cls]().n_headings == 4
     with pytest.raises(ValueError):
-        make_planner(PLANNER.name, n_headings=0)
+        make_planner(planner_cls.name, n_headings=0)
+
+
+@pytest.mark.parametrize("bad", [{"n_headings": 0}, {"n_headings": 2.5}, {"heading_offset": math.inf},
+                                 {"n_cells": 1}, {"tie_tol": -1.0}, {"tie_tol": math.nan},
+                                 {"method": "fast"}])
+def test_config_is_the_shared_core_config_and_validates(planner_cls, bad):
+    cfg_cls = CONFIGS[planner_cls]
+    assert issubclass(cfg_cls, InformationPlannerConfig)
+    assert cfg_cls() == cfg_cls() and planner_cls().config() == planner_cls().config()
+    with pytest.raises(ValueError):
+        cfg_cls(**bad)
