@@ -7,7 +7,7 @@ DEMO_AGENT ?= infotaxis
 DEMO_ENV   ?= 2
 DEMO_EPISODES ?= 40
 
-.PHONY: install demo test bench lint tables clean-scratch
+.PHONY: install demo test bench lint clean-cache clean-scratch
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +30,9 @@ bench: $(STAMP)  ## pytest-benchmark suites: each kernel against its NumPy twin 
 
 lint: $(STAMP)
 	$(BIN)/ruff check ste_bench tests benchmarks
+
+clean-cache:  ## drop Numba's compiled-kernel cache (do this after editing any kernel: see ste_bench/_jit.py)
+	find ste_bench -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 clean-scratch:
 	rm -rf results/_scratch

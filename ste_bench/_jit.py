@@ -8,7 +8,10 @@ Why these flags (measured on the 2-core target machine, see docs/performance in 
   exactly reproducible across runs still are: fastmath changes results only between *builds*, never
   between two calls of the same compiled kernel on the same machine.
 * ``cache=True``: compiled kernels are written next to the sources, so a worker process or a second
-  CLI call does not pay the compile time again.
+  CLI call does not pay the compile time again.  Caveat (measured): Numba checks only the *caller's*
+  source file when it reuses a cached kernel, not the kernels it calls from other modules.  After
+  editing a shared kernel (e.g. ``sim/_fastmath.py``) run ``make clean-cache``, or dependants keep the
+  stale inlined copy and give different bits from a fresh build.
 * ``nogil=True``: harmless for single-threaded use and lets a threaded caller overlap kernels.
 """
 
