@@ -441,8 +441,21 @@ def _table_scores_kernel(conc, w, sigma_env, beta, edges, g_lo, dg, want_cond, t
 # ----------------------------------------------------------------------------------------------------
 
 
+def _readonly(a: np.ndarray) -> np.ndarray:
+    """A read-only view (no copy).
+
+    Numba compiles a separate specialisation for read-only arrays, and under fastmath two
+    specialisations of one reduction may vectorise differently and so round differently.  Every public
+    entry point hands the kernels read-only arrays, as a ``BeliefView`` does, so one specialisation
+    serves all callers and a tuple input gives the same bits as the equivalent belief view.
+    """
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
 def _as_arrays(belief_or_arrays):
-    """(x, y, q, w) as contiguous float64 (N,) arrays from a BeliefView or a 4-tuple."""
+    """(x, y, q, w) as contiguous, read-only float64 (N,) arrays from a BeliefView or a 4-tuple."""
     if isinstance(belief_or_arrays, BeliefView):
         b = belief_or_arrays
         arrs = (b.x, b.y, b.q, b.weights)
@@ -453,7 +466,7 @@ def _as_arrays(belief_or_arrays):
             raise TypeError("belief must be a BeliefView or an (x, y, q, weights) tuple of arrays") from None
         if len(arrs) != 4:
             raise ValueError(f"belief arrays must be (x, y, q, weights), got {len(arrs)} arrays")
-    x, y, q, w = (np.ascontiguousarray(a, dtype=np.float64) for a in arrs)
+    x, y, q, w = (_readonly(np.ascontiguousarray(a, dtype=np.float64)) for a in arrs)
     if x.ndim != 1 or not (x.shape == y.shape == q.shape == w.shape) or x.shape[0] == 0:
         raise ValueError(f"x, y, q, weights must be 1-D of equal non-zero length, got "
                          f"{x.shape}, {y.shape}, {q.shape}, {w.shape}")
@@ -461,7 +474,7 @@ def _as_arrays(belief_or_arrays):
 
 
 def _as_weights(w) -> np.ndarray:
-    w = np.ascontiguousarray(w, dtype=np.float64)
+    w = _readonly(np.ascontiguousarray(w, dtype=np.float64))
     if w.ndim != 1 or w.shape[0] == 0:
         raise ValueError(f"weights must be 1-D and non-empty, got shape {w.shape}")
     if not np.all(np.isfinite(w)) or np.any(w < 0):
