@@ -24,14 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..belief.candidates import (
-    InformationPlannerConfig,
-    candidate_headings,
-    choose_heading,
-    feasible_candidates,
-)
+from ..belief.candidates import InformationPlannerConfig
 from ..belief.information import information_scores
-from ..planner import Observation, Planner
+from ..planner import Observation
+from ._greedy import GreedyCandidatePlanner
 
 
 @dataclass(frozen=True)
@@ -41,28 +37,14 @@ class EntrotaxisConfig(InformationPlannerConfig):
     tie_tol = 1e-12 nats, method = "exact" by default; validated there)."""
 
 
-class Entrotaxis(Planner):
+class Entrotaxis(GreedyCandidatePlanner):
     """Move to the candidate whose next reading has the most uncertain predictive distribution."""
 
     name = "entrotaxis"
+    config_class = EntrotaxisConfig
 
-    def __init__(self, **config):
-        self.cfg = EntrotaxisConfig(**config)
-        self.headings = candidate_headings(int(self.cfg.n_headings), self.cfg.heading_offset)
-        #: The last decision's scores over all headings (-inf where the move leaves the area).
-        self.last_scores: np.ndarray | None = None
-
-    def scores(self, obs: Observation) -> np.ndarray:
-        """(n_headings,) predictive entropy H(Z) of each candidate in nats; -inf where the move leaves."""
-        cand, inside = feasible_candidates(self.task, obs.position, self.headings)
-        out = np.full(self.headings.shape[0], -np.inf)
-        if inside.any():
-            hz, _, _ = information_scores(obs.belief, cand[inside], self.task.plume, self.task.sensor,
-                                          want_mi=False, **self.cfg.grid_options)
-            out[inside] = hz
-        return out
-
-    def act(self, obs: Observation) -> float:
-        scores = self.scores(obs)
-        self.last_scores = scores
-        return choose_heading(self.task, obs.position, self.headings, scores, self.cfg.tie_tol, self.rng)
+    def candidate_scores(self, obs: Observation, candidates: np.ndarray) -> np.ndarray:
+        """(K,) predictive entropy H(Z) of each feasible candidate, nats."""
+        hz, mi, _ = information_scores(obs.belief, candidates, self.task.plume, self.task.sensor, want_mi=False,
+                                       **self.cfg.grid_options)
+        return hz

@@ -26,14 +26,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..belief.candidates import (
-    InformationPlannerConfig,
-    candidate_headings,
-    choose_heading,
-    feasible_candidates,
-)
+from ..belief.candidates import InformationPlannerConfig
 from ..belief.information import information_scores
-from ..planner import Observation, Planner
+from ..planner import Observation
+from ._greedy import GreedyCandidatePlanner
 
 
 @dataclass(frozen=True)
@@ -43,28 +39,14 @@ class InfotaxisConfig(InformationPlannerConfig):
     tie_tol = 1e-12 nats, method = "exact" by default; validated there)."""
 
 
-class Infotaxis(Planner):
+class Infotaxis(GreedyCandidatePlanner):
     """Move to the candidate with the largest mutual information (Eq. IG) about the source term."""
 
     name = "infotaxis"
+    config_class = InfotaxisConfig
 
-    def __init__(self, **config):
-        self.cfg = InfotaxisConfig(**config)
-        self.headings = candidate_headings(int(self.cfg.n_headings), self.cfg.heading_offset)
-        #: The last decision's scores over all headings (-inf where the move leaves the area).
-        self.last_scores: np.ndarray | None = None
-
-    def scores(self, obs: Observation) -> np.ndarray:
-        """(n_headings,) MI of each candidate in nats; -inf where the move leaves the area."""
-        cand, inside = feasible_candidates(self.task, obs.position, self.headings)
-        out = np.full(self.headings.shape[0], -np.inf)
-        if inside.any():
-            _, mi, _ = information_scores(obs.belief, cand[inside], self.task.plume, self.task.sensor,
-                                          **self.cfg.grid_options)
-            out[inside] = mi
-        return out
-
-    def act(self, obs: Observation) -> float:
-        scores = self.scores(obs)
-        self.last_scores = scores
-        return choose_heading(self.task, obs.position, self.headings, scores, self.cfg.tie_tol, self.rng)
+    def candidate_scores(self, obs: Observation, candidates: np.ndarray) -> np.ndarray:
+        """(K,) mutual information (Eq. IG) of each feasible candidate, nats."""
+        hz, mi, _ = information_scores(obs.belief, candidates, self.task.plume, self.task.sensor,
+                                       **self.cfg.grid_options)
+        return mi
