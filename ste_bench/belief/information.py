@@ -183,10 +183,16 @@ def make_grid(
 
 # ----------------------------------------------------------------------------------------------------
 # Kernels (structure of arrays; private)
+#
+# cache=False (measured): with fastmath reductions these kernels give different last bits when loaded
+# from Numba's on-disk cache than when freshly compiled (30 of 40 random beliefs differed by ~3e-15
+# relative; the particle-filter kernels do not show it).  A near-tied Infotaxis decision could then
+# differ between a cold and a warm run, breaking bit-for-bit reproducibility.  Compiling in every
+# process costs ~2 s once per process and makes every process run the same code.
 # ----------------------------------------------------------------------------------------------------
 
 
-@njit
+@njit(cache=False)
 def _entropy_kernel(w):
     h = 0.0
     for i in range(w.shape[0]):
@@ -195,13 +201,13 @@ def _entropy_kernel(w):
     return h
 
 
-@njit
+@njit(cache=False)
 def _concentrations_kernel(xs, ys, qs, cand, k, out):
     for c in range(cand.shape[0]):
         concentration_kernel(cand[c, 0], cand[c, 1], xs, ys, qs, k, out[c])
 
 
-@njit(inline="always")
+@njit(inline="always", cache=False)
 def _edge_pass(e, c, inv_s, w, q_prev, up_prev, want_cond):
     """One interior edge b_j for a contiguous run of (sorted) particles: returns this edge's cell
     (j) contributions (sum_i w_i P_ij, sum_i w_i P_ij log P_ij) and advances each particle's CDF state.
@@ -232,7 +238,7 @@ def _edge_pass(e, c, inv_s, w, q_prev, up_prev, want_cond):
     return pj, hj
 
 
-@njit(inline="always")
+@njit(inline="always", cache=False)
 def _close_pass(w, q_prev, up_prev, want_cond):
     """Particles whose CDF reaches 1 (to double precision) at this edge: their remaining mass
     1 - F_{j-1} lies in the current cell.  Returns (sum w P, sum w P log P) over the run."""
@@ -249,7 +255,7 @@ def _close_pass(w, q_prev, up_prev, want_cond):
     return pj, hj
 
 
-@njit
+@njit(cache=False)
 def _cell_scores_kernel(conc, w, sigma_env2, beta2, edges, want_cond, out_hz, out_hcond, scratch):
     """For each candidate k (row of ``conc``, (K, N)): H(Z_k) into out_hz[k] and, when ``want_cond``,
     sum_i w_i H(Z_k | theta_i) into out_hcond[k] (nats).  ``scratch`` is an (n_cells,) work array.
@@ -350,21 +356,21 @@ def _cell_scores_kernel(conc, w, sigma_env2, beta2, edges, want_cond, out_hz, ou
         out_hcond[kk] = hcond if want_cond else 0.0
 
 
-@njit
+@njit(cache=False)
 def _stab_scalar(z, sigma_env, beta):
     if beta == 0.0:
         return z / sigma_env
     return math.asinh(beta * z / sigma_env) / beta
 
 
-@njit
+@njit(cache=False)
 def _unstab_scalar(g, sigma_env, beta):
     if beta == 0.0:
         return g * sigma_env
     return math.sinh(beta * g) * sigma_env / beta
 
 
-@njit
+@njit(cache=False)
 def _table_scores_kernel(conc, w, sigma_env, beta, edges, g_lo, dg, want_cond, table, htab, wnode,
                          pbar, out_hz, out_hcond):
     """Tabulated twin of ``_cell_scores_kernel``: the cell probabilities depend on a particle only
