@@ -133,7 +133,8 @@ def print_summary(df, success_radius: float, header: str, file=None) -> None:
     print(f"  MTD over {mtd.n} successes:  {mtd.format(digits=1, unit='m')}", file=out)
     print(f"  decision time per step:   {m['decision_mean'].format(scale=1e3, digits=3, unit='ms')}",
           file=out)
-    print(f"  p95 decision time:        {m['decision_p95'].format(scale=1e3, digits=3, unit='ms')}", file=out)
+    print(f"  p95 decision time:        {m['decision_p95'].format(scale=1e3, digits=3, unit='ms')}"
+          " (mean of per-episode p95)", file=out)
     reasons = ", ".join(f"{k} {v}" for k, v in m["reasons"].items()) or "none"
     print(f"  termination:              {reasons}", file=out)
     print("  (95% CIs: Wilson for SR, seeded percentile bootstrap otherwise)", file=out)

@@ -123,3 +123,15 @@ def test_probe_headings_with_a_given_task(env, scenarios):
     h = run_probe_headings(Circler(), n_steps=3, seed=5, task=task)
     assert h == run_probe_headings(Circler(), n_steps=3, seed=5, task=task)
     assert 1 <= len(h) <= 3
+
+
+def test_warm_up_leaves_the_planner_untouched():
+    from ste_bench.baselines.reference import RandomHeading
+    from ste_bench.envs import load_env
+    from ste_bench.runner.episode import warm_up
+    from ste_bench.sim.scenario import frozen_eval_scenarios
+
+    env = load_env("env1").replace(n_particles=200)
+    planner = RandomHeading()
+    warm_up(planner, env, frozen_eval_scenarios(env)[0])
+    assert not hasattr(planner, "task"), "warm_up must drive a copy, never the planner itself"

@@ -27,6 +27,7 @@ row depends only on its scenario, the env spec and the planner; only the timing 
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import time
@@ -227,6 +228,16 @@ def run_episode(planner: Planner, env: EnvSpec, scenario: Scenario, variant: str
         "decision_time_max_s": float(t.max()) if t.size else nan,
         "wall_time_s": time.perf_counter() - t_start,
     }
+
+
+def warm_up(planner: Planner, env: EnvSpec, scenario: Scenario, moves: int = 2) -> None:
+    """Run the first ``moves`` moves of ``scenario`` and discard them, so the JIT compilation of the
+    filter's and the planner's kernels is not timed as the first episode's decision time.
+
+    The warm-up drives a deep copy of ``planner``, so the planner itself sees no extra episode, and
+    every episode draws fresh generators from its own scenario: results are unaffected.
+    """
+    _loop(copy.deepcopy(planner), make_task(env, scenario), scenario, move_limit=moves)
 
 
 def _probe_scenario(task: Task, seed: int) -> Scenario:

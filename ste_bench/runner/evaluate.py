@@ -25,7 +25,7 @@ from ..envs import EnvSpec
 from ..registry import make_planner
 from ..sim.scenario import Scenario
 from . import records
-from .episode import run_episode
+from .episode import run_episode, warm_up
 
 THREAD_VARS = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
 
@@ -53,11 +53,14 @@ class EvaluateResult:
 _WORKER: dict = {}
 
 
-def _init_worker(planner_spec: str, planner_config: dict, env: EnvSpec, variant: str) -> None:
+def _init_worker(planner_spec: str, planner_config: dict, env: EnvSpec, variant: str,
+                 warm_scenario: Scenario) -> None:
     # The parent alone handles Ctrl-C (it terminates the pool); workers ignoring SIGINT keeps the
     # terminal free of one traceback per worker.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _WORKER.update(planner=make_planner(planner_spec, **planner_config), env=env, variant=variant)
+    planner = make_planner(planner_spec, **planner_config)
+    warm_up(planner, env, warm_scenario)
+    _WORKER.update(planner=planner, env=env, variant=variant)
 
 
 def _run_one(scenario: Scenario) -> dict:
@@ -137,6 +140,8 @@ def evaluate(planner_spec: str, planner_config: dict, env: EnvSpec, scenarios: l
     writer = records.RowWriter(directory / records.CSV_NAME)
     try:
         if workers == 1 or len(todo) <= 1:
+            if todo:
+                warm_up(planner, env, todo[0])
             for s in todo:
                 writer.write(run_episode(planner, env, s, variant))
                 bar.update()
@@ -144,7 +149,7 @@ def evaluate(planner_spec: str, planner_config: dict, env: EnvSpec, scenarios: l
             ctx = multiprocessing.get_context("spawn")
             with _single_threaded_children():
                 pool = ctx.Pool(min(workers, len(todo)), initializer=_init_worker,
-                                initargs=(planner_spec, planner_config, env, variant))
+                                initargs=(planner_spec, planner_config, env, variant, todo[0]))
             try:
                 for row in pool.imap(_run_one, todo, chunksize=_chunksize(len(todo), workers)):
                     writer.write(row)
