@@ -190,3 +190,56 @@ def test_vectorised_numpy_reference_equals_the_kernel_scores(seed, kind):
     # Its default grid is the kernel's default grid.
     c = ref.concentrations_np(x, y, q, CANDIDATES, PLUME)
     assert np.allclose(ref.make_grid_np(c, sensor), grid.edges, rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.parametrize("spacing", ["asinh", "uniform", "random"])
+@pytest.mark.parametrize("sensor", [SENSOR, SensorModel(sigma_env=2.0, beta=0.0)], ids=["beta", "flat"])
+def test_direct_windows_equal_the_edge_count(spacing, sensor):
+    """``_windows`` guesses each particle's tail window from the asinh spacing and corrects it against
+    the true edges: it must equal the brute-force edge count on any grid (the guess only saves time)."""
+    from ste_bench.belief.information import _T_CUT, _windows_array
+
+    rng = np.random.default_rng(3)
+    c = np.r_[rng.uniform(0, 5, 500), rng.exponential(300, 500), 0.0, 1e4]
+    if spacing == "random":
+        edges = np.sort(rng.uniform(-5, 3000, 40))
+    else:
+        edges = make_grid(c, sensor, n_cells=50, spacing=spacing).edges
+    n = c.shape[0]
+    cs, inv, lo, hi, j0, j1 = (np.empty(n) for _ in range(6))
+    _windows_array(c, sensor.sigma_env, sensor.beta, edges, cs, inv, lo, hi, j0, j1)
+    s = np.sqrt(sensor.sigma_env**2 + sensor.beta**2 * c**2)
+    assert np.array_equal(j0, (edges[None, :] < (c - _T_CUT * s)[:, None]).sum(1))
+    assert np.array_equal(j1, (edges[None, :] <= (c + _T_CUT * s)[:, None]).sum(1))
+
+
+def test_exact_decision_matches_the_numpy_twin_on_random_beliefs():
+    """The benchmark's setting (N = 2000, 4 headings, the default 50-cell asinh grid): H(Z) and MI
+    equal the literal NumPy Eq. IG to rtol 1e-10, and Infotaxis / Entrotaxis choose the twin's move
+    whenever the twin's top two scores differ by more than 1e-9 nats."""
+    rng = np.random.default_rng(11)
+    checked = 0
+    worst = 0.0
+    for trial in range(10):
+        n = 2000
+        x = np.r_[rng.normal(rng.uniform(20, 40), 4, n // 2), rng.uniform(0, 60, n // 2)]
+        y = np.r_[rng.normal(rng.uniform(20, 40), 4, n // 2), rng.uniform(0, 60, n // 2)]
+        q = rng.uniform(0, 5000, n)
+        w = rng.dirichlet(np.full(n, 1.0 if trial % 2 else 0.3))
+        centre = rng.uniform(15, 45, 2)
+        cand = centre + 2.0 * np.c_[np.cos(np.arange(4) * np.pi / 2), np.sin(np.arange(4) * np.pi / 2)]
+        hz, mi, grid = information_scores((x, y, q, w), cand, PLUME, SENSOR)
+        hz_only = predictive_entropy((x, y, q, w), cand, PLUME, SENSOR, grid)
+        hz_np, mi_np = ref.scores_np(x, y, q, w, cand, PLUME, SENSOR, grid.edges)
+        literal = ref.mi_literal(x, y, q, w, cand, PLUME, SENSOR, grid.edges)
+        assert np.allclose(hz, hz_np, rtol=1e-10, atol=0)
+        assert np.allclose(hz_only, hz_np, rtol=1e-10, atol=0)
+        assert np.allclose(mi, literal, rtol=1e-10, atol=0)
+        worst = max(worst, float(np.max(np.abs(mi / literal - 1))), float(np.max(np.abs(hz / hz_np - 1))))
+        for ours, twin in ((mi, literal), (hz_only, hz_np)):
+            top2 = np.sort(twin)[-2:]
+            if top2[1] - top2[0] > 1e-9:
+                assert np.argmax(ours) == np.argmax(twin)
+                checked += 1
+    assert checked >= 15
+    print(f"max relative error vs the NumPy twin: {worst:.2e}")

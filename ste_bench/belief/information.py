@@ -208,152 +208,231 @@ def _concentrations_kernel(xs, ys, qs, cand, k, out):
 
 
 @njit(inline="always", cache=False)
-def _edge_pass(e, c, inv_s, w, q_prev, up_prev, want_cond):
-    """One interior edge b_j for a contiguous run of (sorted) particles: returns this edge's cell
-    (j) contributions (sum_i w_i P_ij, sum_i w_i P_ij log P_ij) and advances each particle's CDF state.
+def _asinh_fast(x):
+    """asinh(x) = sign(x) log(|x| + sqrt(x^2 + 1)) with the vectorisable ``fast_log``.
 
-    State per particle: q_prev = the smaller normal tail at the previous edge, up_prev = 1.0 when that
-    edge was above C_i (t > 0).  P_ij = F_j - F_{j-1} is then formed from the two tails directly when
-    both edges are above C_i (q_{j-1} - q_j), so upper-tail cells keep their relative accuracy instead
-    of the 1 - (1 - eps) cancellation.  Arithmetic selects only, no branches: the loop vectorises.
-    Arguments are slices starting at index 0, so Numba's negative-index wraparound (which turns the
-    loads and stores into gathers/scatters and blocks SIMD) is provably not needed.
+    Only used to *guess* window indices (``_windows``), which are then corrected against the true
+    edges, so its accuracy (absolute error ~1e-16 |log|, worse near 0 by cancellation) never matters.
+    |x| is clamped to 1e150 so x^2 stays finite (fastmath assumes no inf).
     """
-    pj = 0.0
-    hj = 0.0
-    for i in range(c.shape[0]):
-        t = (e - c[i]) * inv_s[i]
-        q = normal_tail(t)
-        up = 1.0 if t > 0.0 else 0.0
-        f = q + up * (1.0 - 2.0 * q)  # Phi(t)
-        uv = up_prev[i]
-        qv = q_prev[i]
-        p = max(uv * (qv - q) + (1.0 - uv) * (f - qv), 0.0)
-        q_prev[i] = q
-        up_prev[i] = up
-        wp = w[i] * p
-        pj += wp
-        if want_cond:  # loop-invariant: LLVM unswitches it; Entrotaxis skips the log entirely
-            hj += wp * fast_log(max(p, _TINY))
-    return pj, hj
+    a = min(abs(x), 1e150)
+    r = fast_log(a + math.sqrt(a * a + 1.0))
+    return r if x >= 0.0 else -r
 
 
 @njit(inline="always", cache=False)
-def _close_pass(w, q_prev, up_prev, want_cond):
-    """Particles whose CDF reaches 1 (to double precision) at this edge: their remaining mass
-    1 - F_{j-1} lies in the current cell.  Returns (sum w P, sum w P log P) over the run."""
-    pj = 0.0
-    hj = 0.0
-    for i in range(w.shape[0]):
-        uv = up_prev[i]
-        qv = q_prev[i]
-        p = uv * qv + (1.0 - uv) * (1.0 - qv)
-        wp = w[i] * p
-        pj += wp
-        if want_cond:
-            hj += wp * fast_log(max(p, _TINY))
-    return pj, hj
+def _windows(conc_k, sigma_env, beta, edges, cs, inv, lo, hi, j0, j1):
+    """Each particle's tail window for one candidate: j0_i = #{edges < C_i - T_CUT s_i} and
+    j1_i = #{edges <= C_i + T_CUT s_i} (the edges j0_i <= j < j1_i need the normal tail; below it the
+    CDF is 0, above it 1, to double precision).  Also fills cs = C_i and inv = 1 / sigma_T(C_i).
+
+    O(N) instead of counting the edges (O(N n_edges)): the default grid's edges are uniform in
+    u(z) = asinh(beta z / sigma_env) (module docstring), so u(lo) read on the edges' u-scale guesses
+    the index; a short walk against the true edges then makes it the exact count, whatever the grid
+    (a grid far from asinh-uniform, e.g. spacing="uniform", only makes the walks longer).  The guess
+    loop is branch-free and vectorises; the walks are scalar, ~1 step each on the default grid.
+    """
+    n = conc_k.shape[0]
+    n_edges = edges.shape[0]
+    sigma_env2 = sigma_env * sigma_env
+    beta2 = beta * beta
+    a = beta / sigma_env
+    linear = beta == 0.0 or n_edges < 2
+    if linear:
+        u0 = edges[0]
+        du = (edges[n_edges - 1] - edges[0]) / (n_edges - 1) if n_edges > 1 else 1.0
+    else:
+        u0 = _asinh_fast(a * edges[0])
+        du = (_asinh_fast(a * edges[n_edges - 1]) - u0) / (n_edges - 1)
+    inv_du = 1.0 / du
+    top = float(n_edges)
+    for i in range(n):
+        ci = conc_k[i]
+        s = math.sqrt(sigma_env2 + beta2 * ci * ci)
+        cs[i] = ci
+        inv[i] = 1.0 / s
+        lo_i = ci - _T_CUT * s
+        hi_i = ci + _T_CUT * s
+        lo[i] = lo_i
+        hi[i] = hi_i
+        ulo = lo_i if linear else _asinh_fast(a * lo_i)
+        uhi = hi_i if linear else _asinh_fast(a * hi_i)
+        # Guesses, clamped to [0, n_edges] before the int conversion (no overflow, no NaN).
+        j0[i] = min(max(math.ceil((ulo - u0) * inv_du), 0.0), top)
+        j1[i] = min(max(math.floor((uhi - u0) * inv_du) + 1.0, 0.0), top)
+    for i in range(n):
+        lo_i = lo[i]
+        hi_i = hi[i]
+        j = int(j0[i])
+        while j > 0 and edges[j - 1] >= lo_i:
+            j -= 1
+        while j < n_edges and edges[j] < lo_i:
+            j += 1
+        j0[i] = j
+        j = int(j1[i])
+        while j > 0 and edges[j - 1] > hi_i:
+            j -= 1
+        while j < n_edges and edges[j] <= hi_i:
+            j += 1
+        j1[i] = j
 
 
 @njit(cache=False)
-def _cell_scores_kernel(conc, w, sigma_env2, beta2, edges, want_cond, out_hz, out_hcond, scratch):
-    """For each candidate k (row of ``conc``, (K, N)): H(Z_k) into out_hz[k] and, when ``want_cond``,
-    sum_i w_i H(Z_k | theta_i) into out_hcond[k] (nats).  ``scratch`` is an (n_cells,) work array.
+def _windows_array(conc_k, sigma_env, beta, edges, cs, inv, lo, hi, j0, j1):
+    """``_windows`` as a callable kernel (tests compare it with the brute-force edge count)."""
+    _windows(conc_k, sigma_env, beta, edges, cs, inv, lo, hi, j0, j1)
 
-    Layout (SPEED.md lesson 1): edges outer, particles inner, so every inner loop is a long, contiguous,
-    branch-free run over particles.  A particle's CDF is 0 at every edge below C_i - T_CUT sigma_i and
-    1 above C_i + T_CUT sigma_i (Phi(-8.5) < eps/2), so only the edges of its window
-    [j0_i, j1_i) need the normal tail.  Particles are counting-sorted by j0_i; then at edge j the
-    particles with j0 <= j form a prefix [0, b_j) and those whose window (and every earlier particle's
-    window) has closed form a prefix [0, a_j), so the edge is evaluated for the run [a_j, b_j) only.
-    Particles in that run whose window already closed are evaluated exactly anyway (the tail is 0 for
-    them), so the ranges only save work and never change a value.  Work per candidate is
-    O(N n_edges) compares for the windows plus ~O(N x window) normal tails.
+
+def _make_scores_kernel(want_cond: bool):
+    """Build the exact scoring kernel for one value of ``want_cond`` (a compile-time constant).
+
+    Why a factory: with ``want_cond`` a runtime argument LLVM if-converted the ``if want_cond`` in the
+    edge loop into a select, so Entrotaxis paid for the log it then discarded (measured: the H(Z)-only
+    run was as slow as the MI run).  As a closure constant the branch is folded away at compile time.
     """
-    n_edges = edges.shape[0]
-    n = conc.shape[1]
-    pbar = scratch
-    cs = np.empty(n)
-    inv = np.empty(n)
-    lo = np.empty(n)
-    hi = np.empty(n)
-    j0f = np.empty(n)
-    j1f = np.empty(n)
-    sc = np.empty(n)
-    si = np.empty(n)
-    sw = np.empty(n)
-    sj0 = np.empty(n, np.int64)
-    q_prev = np.empty(n)
-    up_prev = np.empty(n)
-    hist = np.empty(n_edges + 2, np.int64)
-    b_run = np.empty(n_edges, np.int64)
-    a_run = np.empty(n_edges + 2, np.int64)
-    for kk in range(conc.shape[0]):
-        for i in range(n):
-            ci = conc[kk, i]
-            s = math.sqrt(sigma_env2 + beta2 * ci * ci)
-            cs[i] = ci
-            inv[i] = 1.0 / s
-            lo[i] = ci - _T_CUT * s
-            hi[i] = ci + _T_CUT * s
-            j0f[i] = 0.0
-            j1f[i] = 0.0
-        # Window of each particle by counting edges (vectorised over particles; a binary search per
-        # particle is scalar and costs more at 50 edges).
-        for j in range(n_edges):
-            e = edges[j]
+
+    @njit(inline="always", cache=False)
+    def edge_pass(e, c, inv_s, w, q_prev, up_prev):
+        """One interior edge b_j for a contiguous run of (sorted) particles: returns this edge's cell
+        (j) contributions (sum_i w_i P_ij, sum_i w_i P_ij log P_ij) and advances each particle's CDF
+        state.
+
+        State per particle: q_prev = the smaller normal tail at the previous edge, up_prev = 1.0 when
+        that edge was above C_i (t > 0).  P_ij = F_j - F_{j-1} is then formed from the two tails
+        directly when both edges are above C_i (q_{j-1} - q_j), so upper-tail cells keep their relative
+        accuracy instead of the 1 - (1 - eps) cancellation.  Arithmetic selects only, no branches: the
+        loop vectorises.  Arguments are slices starting at index 0, so Numba's negative-index
+        wraparound (which turns the loads and stores into gathers/scatters and blocks SIMD) is provably
+        not needed.
+        """
+        pj = 0.0
+        hj = 0.0
+        for i in range(c.shape[0]):
+            t = (e - c[i]) * inv_s[i]
+            q = normal_tail(t)
+            up = 1.0 if t > 0.0 else 0.0
+            f = q + up * (1.0 - 2.0 * q)  # Phi(t)
+            uv = up_prev[i]
+            qv = q_prev[i]
+            p = max(uv * (qv - q) + (1.0 - uv) * (f - qv), 0.0)
+            q_prev[i] = q
+            up_prev[i] = up
+            wp = w[i] * p
+            pj += wp
+            if want_cond:  # compile-time constant: Entrotaxis has no log in its loop
+                hj += wp * fast_log(max(p, _TINY))
+        return pj, hj
+
+    @njit(inline="always", cache=False)
+    def close_pass(w, q_prev, up_prev):
+        """Particles whose CDF reaches 1 (to double precision) at this edge: their remaining mass
+        1 - F_{j-1} lies in the current cell.  Returns (sum w P, sum w P log P) over the run."""
+        pj = 0.0
+        hj = 0.0
+        for i in range(w.shape[0]):
+            uv = up_prev[i]
+            qv = q_prev[i]
+            p = uv * qv + (1.0 - uv) * (1.0 - qv)
+            wp = w[i] * p
+            pj += wp
+            if want_cond:
+                hj += wp * fast_log(max(p, _TINY))
+        return pj, hj
+
+    @njit(cache=False)
+    def kernel(conc, w, sigma_env, beta, edges, out_hz, out_hcond, scratch):
+        """For each candidate k (row of ``conc``, (K, N)): H(Z_k) into out_hz[k] and, when the kernel
+        was built with ``want_cond``, sum_i w_i H(Z_k | theta_i) into out_hcond[k] (nats; else 0).
+        ``scratch`` is an (n_cells,) work array.
+
+        Layout (SPEED.md lesson 1): edges outer, particles inner, so every inner loop is a long,
+        contiguous, branch-free run over particles.  A particle's CDF is 0 at every edge below
+        C_i - T_CUT sigma_i and 1 above C_i + T_CUT sigma_i (Phi(-8.5) < eps/2), so only the edges of
+        its window [j0_i, j1_i) (``_windows``) need the normal tail.  Particles are counting-sorted by
+        j1_i; then at edge j the particles whose window has closed form a prefix [0, a_j) and, from
+        b_j on, every particle's window starts after edge j, so the edge is evaluated for the run
+        [a_j, b_j) only.  Particles in that run outside their window are evaluated exactly anyway
+        (their tail is 0), so the ranges only save work and never change a value.  Work per candidate
+        is O(N) for the windows plus ~O(N x window) normal tails.
+        """
+        n_edges = edges.shape[0]
+        n = conc.shape[1]
+        pbar = scratch
+        cs = np.empty(n)
+        inv = np.empty(n)
+        lo = np.empty(n)
+        hi = np.empty(n)
+        j0f = np.empty(n)
+        j1f = np.empty(n)
+        sc = np.empty(n)
+        si = np.empty(n)
+        sw = np.empty(n)
+        sj0 = np.empty(n, np.int64)
+        q_prev = np.empty(n)
+        up_prev = np.empty(n)
+        hist = np.empty(n_edges + 2, np.int64)
+        b_run = np.empty(n_edges, np.int64)
+        a_run = np.empty(n_edges + 2, np.int64)
+        for kk in range(conc.shape[0]):
+            _windows(conc[kk], sigma_env, beta, edges, cs, inv, lo, hi, j0f, j1f)
+            # Counting sort by j1 (stable), gathering the particle data into contiguous sorted arrays.
+            # hist[m] becomes the number of particles with j1 < m: those with j1 = j (CDF 1 from edge
+            # j on) are the run [hist[j], hist[j + 1]) and close into cell j.
+            for m in range(n_edges + 2):
+                hist[m] = 0
             for i in range(n):
-                j0f[i] += 1.0 if e < lo[i] else 0.0
-                j1f[i] += 1.0 if e <= hi[i] else 0.0
-        # Counting sort by j1 (stable), gathering the particle data into contiguous sorted arrays.
-        # hist[m] becomes the number of particles with j1 < m: those with j1 = j (CDF 1 from edge j
-        # on) are the run [hist[j], hist[j + 1]) and close into cell j.
-        for m in range(n_edges + 2):
-            hist[m] = 0
-        for i in range(n):
-            hist[int(j1f[i]) + 1] += 1
-        for m in range(1, n_edges + 2):
-            hist[m] += hist[m - 1]
-        for m in range(n_edges + 2):
-            a_run[m] = hist[m]
-        for i in range(n):
-            m = int(j1f[i])
-            d = hist[m]
-            hist[m] = d + 1
-            sc[d] = cs[i]
-            si[d] = inv[i]
-            sw[d] = w[i]
-            sj0[d] = int(j0f[i])
-            q_prev[d] = 0.0  # F = 0 below the window
-            up_prev[d] = 0.0
-        # b_run[j]: the sorted particles from b_run[j] on all start after edge j (suffix min of j0 > j).
-        ptr = n
-        run_min = n_edges + 1
-        for j in range(n_edges - 1, -1, -1):
-            while ptr > 0 and min(run_min, sj0[ptr - 1]) > j:
-                run_min = min(run_min, sj0[ptr - 1])
-                ptr -= 1
-            b_run[j] = ptr
-        hcond = 0.0
-        for j in range(n_edges + 1):
-            a0 = a_run[j]
-            a1 = a_run[j + 1]
-            pj, hj = _close_pass(sw[a0:a1], q_prev[a0:a1], up_prev[a0:a1], want_cond)
-            if j < n_edges:
-                b1 = b_run[j]
-                if b1 > a1:
-                    p2, h2 = _edge_pass(edges[j], sc[a1:b1], si[a1:b1], sw[a1:b1], q_prev[a1:b1],
-                                        up_prev[a1:b1], want_cond)
-                    pj += p2
-                    hj += h2
-            pbar[j] = pj
-            hcond -= hj
-        hz = 0.0
-        for j in range(n_edges + 1):
-            if pbar[j] > 0.0:
-                hz -= pbar[j] * math.log(pbar[j])
-        out_hz[kk] = hz
-        out_hcond[kk] = hcond if want_cond else 0.0
+                hist[int(j1f[i]) + 1] += 1
+            for m in range(1, n_edges + 2):
+                hist[m] += hist[m - 1]
+            for m in range(n_edges + 2):
+                a_run[m] = hist[m]
+            for i in range(n):
+                m = int(j1f[i])
+                d = hist[m]
+                hist[m] = d + 1
+                sc[d] = cs[i]
+                si[d] = inv[i]
+                sw[d] = w[i]
+                sj0[d] = int(j0f[i])
+                q_prev[d] = 0.0  # F = 0 below the window
+                up_prev[d] = 0.0
+            # b_run[j]: the sorted particles from b_run[j] on all start after edge j (suffix min of
+            # j0 > j).
+            ptr = n
+            run_min = n_edges + 1
+            for j in range(n_edges - 1, -1, -1):
+                while ptr > 0 and min(run_min, sj0[ptr - 1]) > j:
+                    run_min = min(run_min, sj0[ptr - 1])
+                    ptr -= 1
+                b_run[j] = ptr
+            hcond = 0.0
+            for j in range(n_edges + 1):
+                a0 = a_run[j]
+                a1 = a_run[j + 1]
+                pj, hj = close_pass(sw[a0:a1], q_prev[a0:a1], up_prev[a0:a1])
+                if j < n_edges:
+                    b1 = b_run[j]
+                    if b1 > a1:
+                        p2, h2 = edge_pass(edges[j], sc[a1:b1], si[a1:b1], sw[a1:b1], q_prev[a1:b1],
+                                           up_prev[a1:b1])
+                        pj += p2
+                        hj += h2
+                pbar[j] = pj
+                hcond -= hj
+            hz = 0.0
+            for j in range(n_edges + 1):
+                if pbar[j] > 0.0:
+                    hz -= pbar[j] * math.log(pbar[j])
+            out_hz[kk] = hz
+            out_hcond[kk] = hcond if want_cond else 0.0
+
+    return kernel
+
+
+#: Exact scores: H(Z_k) and sum_i w_i H(Z_k | theta_i) (Infotaxis).
+_cell_scores_kernel = _make_scores_kernel(True)
+#: Exact H(Z_k) only (Entrotaxis; out_hcond is set to 0).
+_hz_kernel = _make_scores_kernel(False)
 
 
 @njit(cache=False)
@@ -599,8 +678,8 @@ def cell_scores(conc, weights, sensor: SensorModel, grid: ReadingGrid, want_mi: 
     hcond = np.empty(conc.shape[0])
     scratch = np.empty(grid.n_cells)
     if method == "exact":
-        _cell_scores_kernel(conc, w, sensor.sigma_env**2, sensor.beta**2, grid.edges, bool(want_mi), hz,
-                            hcond, scratch)
+        kernel = _cell_scores_kernel if want_mi else _hz_kernel
+        kernel(conc, w, sensor.sigma_env, sensor.beta, grid.edges, hz, hcond, scratch)
     elif method == "table":
         if not (math.isfinite(nodes_per_sigma) and nodes_per_sigma > 0):
             raise ValueError(f"nodes_per_sigma={nodes_per_sigma!r} must be a finite number > 0")
