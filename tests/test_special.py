@@ -149,3 +149,43 @@ def test_normal_tail_is_exactly_zero_beyond_t_cut():
     assert np.all(got == 0.0)
     # What is dropped is below eps/2 relative to 1 (the kernels' reason for the cut).
     assert normal_tail_ref(np.array([S.T_CUT]))[0] < np.spacing(1.0) / 2
+
+
+def test_normal_tail_within_a_smaller_cut_equals_normal_tail_inside_and_zero_outside():
+    from ste_bench.belief.information import KERNEL_T_CUT
+    cut = KERNEL_T_CUT
+    assert cut <= S.T_CUT
+    t = grid(-cut, cut, n=100_001)
+    out = np.empty_like(t)
+    S.normal_tail_within_array(t, cut, out)
+    assert np.array_equal(out, run(S.normal_tail_array, t))  # same polynomial, bit for bit
+    beyond = np.r_[np.nextafter(cut, np.inf), grid(cut, 40.0, n=2_001)[1:], 1e300]
+    beyond = np.r_[beyond, -beyond]
+    out = np.empty_like(beyond)
+    S.normal_tail_within_array(beyond, cut, out)
+    assert np.all(out == 0.0)
+    # What the kernel's cut drops per side is the bound its comment uses (Q(7.5) = 3.2e-14).
+    assert normal_tail_ref(np.array([cut]))[0] < 3.3e-14
+
+
+# ----------------------------------------------------------------------------------------------------
+# log_unit_interval (absolute error, for the P log P terms)
+# ----------------------------------------------------------------------------------------------------
+
+_LOG = np.frompyfunc(math.log, 1, 1)
+
+
+def test_log_unit_interval_absolute_error_over_the_unit_interval():
+    rng = np.random.default_rng(3)
+    x = np.r_[
+        np.linspace(1e-6, 1.0, 200_001),                      # dense near the top (most P values)
+        10.0 ** rng.uniform(-300, 0, 200_000),                # every binade down to 1e-300
+        np.linspace(math.sqrt(0.5) - 1e-3, math.sqrt(0.5) + 1e-3, 20_001),  # the mantissa switch
+        [1e-300, 2.2250738585072014e-308, 0.5, 1.0, np.nextafter(1.0, 0.0)],
+    ]
+    got = run(S.log_unit_interval_array, x)
+    want = _LOG(x).astype(np.float64)
+    err = np.abs(got - want)
+    assert np.all(err < S.LOG_UNIT_ABS_ERR + S.LOG_UNIT_REL_ERR * np.abs(want))
+    assert float(err[x >= 1e-3].max()) < S.LOG_UNIT_ABS_ERR  # where P log P is not negligible
+    assert abs(got[-2]) < 1e-16  # log 1 = 0

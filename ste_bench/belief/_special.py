@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 
 from .._jit import njit
-from ..sim._fastmath import fast_exp
+from ..sim._fastmath import LN2_HI, LN2_LO, SQRT2, _f64_as_i64, _i64_as_f64, fast_exp
 
 # NR3 Erf::cof[0..23]; entries 24..27 (|c| < 2e-15) are dropped (module docstring).
 _C0 = -1.3026537197817094
@@ -217,6 +217,96 @@ def normal_tail(t):
     return 0.0 if a > T_CUT else q
 
 
+@njit(inline="always")
+def normal_tail_within(t, cut):
+    """``normal_tail`` with its own cut: Q(|t|) for |t| <= cut, exactly 0.0 beyond (cut <= T_CUT).
+
+    The polynomial is fitted to |t| <= 8.556, so any cut <= T_CUT keeps the accuracy documented for
+    ``normal_tail``; callers pass a compile-time constant (the information kernel uses
+    ``KERNEL_T_CUT``).
+    """
+    a = abs(t)
+    z = min(a, cut) * _INV_SQRT2
+    tt = 2.0 / (2.0 + z)
+    u = (tt - _T_LO) * _U_SCALE - 1.0
+    u2 = u * u
+    u4 = u2 * u2
+    u8 = u4 * u4
+    u16 = u8 * u8
+    a0 = _P[0] + _P[1] * u
+    a1 = _P[2] + _P[3] * u
+    a2 = _P[4] + _P[5] * u
+    a3 = _P[6] + _P[7] * u
+    a4 = _P[8] + _P[9] * u
+    a5 = _P[10] + _P[11] * u
+    a6 = _P[12] + _P[13] * u
+    a7 = _P[14] + _P[15] * u
+    a8 = _P[16] + _P[17] * u
+    b0 = a0 + a1 * u2
+    b1 = a2 + a3 * u2
+    b2 = a4 + a5 * u2
+    b3 = a6 + a7 * u2
+    b4 = a8 + _P[18] * u2
+    c0 = b0 + b1 * u4
+    c1 = b2 + b3 * u4
+    p = (c0 + c1 * u8) + b4 * u16
+    q = 0.5 * tt * fast_exp(p - z * z)
+    return 0.0 if a > cut else q
+
+
+@njit
+def normal_tail_within_array(t, cut, out):
+    """``out[i] = normal_tail_within(t[i], cut)`` (tests)."""
+    for i in range(t.shape[0]):
+        out[i] = normal_tail_within(t[i], cut)
+
+
+# ----------------------------------------------------------------------------------------------------
+# log on (0, 1] for the P log P terms
+# ----------------------------------------------------------------------------------------------------
+
+# g(s^2) = (log m - 2 s) / s^3, s = (m - 1) / (m + 1), |s| <= 3 - 2 sqrt 2 (m in [sqrt(1/2), sqrt 2)):
+# the degree-4 polynomial interpolating g at the 5 Chebyshev nodes of s^2 in [0, 0.029437].  Five
+# coefficients instead of fast_log's 11-term atanh series (measured max |error| 3.7e-14 in log m).
+_LOG_G = (0.6666666666737507, 0.39999998797353864, 0.28571754532882104, 0.22191401005144193,
+          0.19362650573989693)
+#: Documented bound: |log_unit_interval(x) - log(x)| < LOG_UNIT_ABS_ERR + LOG_UNIT_REL_ERR * |log x| for
+#: normal x in (0, 1] (tests/test_special.py): the polynomial's 3.7e-14 plus the rounding of the result
+#: itself (<= 2 ulp of |log x|, up to ~3e-13 at x ~ 1e-300, where P log P is ~1e-298 anyway).
+LOG_UNIT_ABS_ERR = 5e-14
+LOG_UNIT_REL_ERR = 4.5e-16
+
+
+@njit(inline="always")
+def log_unit_interval(x):
+    """log(x) for a normal double x in (0, 1] (more generally any positive normal double) with absolute
+    error < 5e-14 + 4.5e-16 |log x| (measured 3.7e-14 for x >= 1e-3, 1.1e-13 = 2 ulp at |log x| ~ 263;
+    ``LOG_UNIT_ABS_ERR``, ``tests/test_special.py``).
+
+    For the P log P terms of the information kernels, where the error that matters is absolute (each
+    log is weighted by w_i P): the same mantissa/exponent split and atanh variable as ``fast_log``, but
+    a degree-4 Chebyshev fit in s^2 instead of the 11-term series (6 fewer FMAs per call).  Branch-free.
+    """
+    bits = _f64_as_i64(x)
+    e = (bits >> 52) - 1023
+    m = _i64_as_f64((bits & 0x000FFFFFFFFFFFFF) | 0x3FF0000000000000)  # mantissa in [1, 2)
+    big = m > SQRT2
+    m = m * 0.5 if big else m
+    ef = float(e + 1) if big else float(e)
+    s = (m - 1.0) / (m + 1.0)
+    s2 = s * s
+    s4 = s2 * s2
+    p = (_LOG_G[0] + _LOG_G[1] * s2) + (_LOG_G[2] + _LOG_G[3] * s2) * s4 + _LOG_G[4] * (s4 * s4)
+    return ef * LN2_HI + (2.0 * s + (s * s2 * p + ef * LN2_LO))
+
+
+@njit
+def log_unit_interval_array(x, out):
+    """``out[i] = log_unit_interval(x[i])`` for (N,) float64 arrays (tests)."""
+    for i in range(x.shape[0]):
+        out[i] = log_unit_interval(x[i])
+
+
 @njit
 def normal_tail_array(t, out):
     """``out[i] = normal_tail(t[i])`` for (N,) float64 arrays (tests and benchmarks)."""
@@ -224,5 +314,7 @@ def normal_tail_array(t, out):
         out[i] = normal_tail(t[i])
 
 
-__all__ = ["T_CUT", "erfc", "erfc_pos", "normal_cdf", "normal_tail", "erfc_array", "normal_cdf_array",
-           "normal_tail_array"]
+__all__ = ["T_CUT", "LOG_UNIT_ABS_ERR", "LOG_UNIT_REL_ERR", "log_unit_interval", "log_unit_interval_array",
+           "normal_tail_within",
+           "normal_tail_within_array", "erfc", "erfc_pos", "normal_cdf", "normal_tail", "erfc_array",
+           "normal_cdf_array", "normal_tail_array"]

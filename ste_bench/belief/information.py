@@ -52,7 +52,7 @@ from .._jit import njit
 from ..sim._fastmath import fast_log
 from ..sim.plume import PlumeParams, concentration_kernel
 from ..sim.sensor import SensorModel
-from ._special import T_CUT, normal_tail
+from ._special import T_CUT, log_unit_interval, normal_tail_within
 from .view import BeliefView
 
 #: Default number of reading cells (including the two open end cells).
@@ -65,10 +65,19 @@ DEFAULT_SPACING = "asinh"
 DEFAULT_METHOD = "exact"
 DEFAULT_NODES_PER_SIGMA = 20.0
 
-# Beyond |t| > _T_CUT standard deviations the normal CDF is 0 or 1 to double precision
-# (Phi(-8.5) = 9.5e-18 < eps/2 relative to 1), so the erfc call is skipped there.
-_T_CUT = T_CUT
-# log(max(p, _TINY)) keeps fast_log in its normal-double domain; p = 0 then contributes 0 * log = 0.
+#: The exact kernel's window: a particle's normal tail is evaluated only within |t| <= KERNEL_T_CUT
+#: standard deviations of its prediction; beyond it its CDF is taken as exactly 0 (below) or 1 (above).
+#: Why this cut is harmless (a bound, then measured): the cells stay a partition, so no probability is
+#: lost; a particle's mass beyond the cut, at most Q(7.5) = 3.2e-14 per side, is merely counted in the
+#: first / last cell of its window instead of the cells outside it.  That moves at most 6.4e-14 of
+#: each row P_i. and so of pbar, and changes each -P log P term by at most |dP| (|log P| + 1) with
+#: |log P| <= 31 at P = 3.2e-14, i.e. H(Z) and sum_i w_i H(Z | theta_i) by < 6.4e-14 * 32 = 2e-12 nats
+#: (the omitted cells themselves contribute -P log P <= 3.2e-14 * 31 = 1e-12 per side and are inside
+#: that budget).  Against the NumPy twin the measured error is ~1e-13 relative, well inside 1e-10
+#: (tests/test_information.py).  The table method keeps the 8.5-sigma cut of ``T_CUT``.
+KERNEL_T_CUT = 7.5
+_T_CUT = KERNEL_T_CUT
+# log(max(p, _TINY)) keeps the logs in their normal-double domain; p = 0 then contributes 0 * log = 0.
 _TINY = 1e-300
 _INV_SQRT2 = 1.0 / math.sqrt(2.0)
 
@@ -224,7 +233,7 @@ def _asinh_fast(x):
 def _windows(conc_k, sigma_env, beta, edges, cs, inv, lo, hi, j0, j1):
     """Each particle's tail window for one candidate: j0_i = #{edges < C_i - T_CUT s_i} and
     j1_i = #{edges <= C_i + T_CUT s_i} (the edges j0_i <= j < j1_i need the normal tail; below it the
-    CDF is 0, above it 1, to double precision).  Also fills cs = C_i and inv = 1 / sigma_T(C_i).
+    CDF is taken as 0, above it as 1: ``KERNEL_T_CUT``).  Also fills cs = C_i and inv = 1 / sigma_T(C_i).
 
     O(N) instead of counting the edges (O(N n_edges)): the default grid's edges are uniform in
     u(z) = asinh(beta z / sigma_env) (module docstring), so u(lo) read on the edges' u-scale guesses
@@ -309,7 +318,7 @@ def _make_scores_kernel(want_cond: bool):
         hj = 0.0
         for i in range(c.shape[0]):
             t = (e - c[i]) * inv_s[i]
-            q = normal_tail(t)
+            q = normal_tail_within(t, _T_CUT)
             up = 1.0 if t > 0.0 else 0.0
             f = q + up * (1.0 - 2.0 * q)  # Phi(t)
             uv = up_prev[i]
@@ -320,7 +329,7 @@ def _make_scores_kernel(want_cond: bool):
             wp = w[i] * p
             pj += wp
             if want_cond:  # compile-time constant: Entrotaxis has no log in its loop
-                hj += wp * fast_log(max(p, _TINY))
+                hj += wp * log_unit_interval(max(p, _TINY))
         return pj, hj
 
     @njit(inline="always", cache=False)
@@ -336,7 +345,7 @@ def _make_scores_kernel(want_cond: bool):
             wp = w[i] * p
             pj += wp
             if want_cond:
-                hj += wp * fast_log(max(p, _TINY))
+                hj += wp * log_unit_interval(max(p, _TINY))
         return pj, hj
 
     @njit(cache=False)
@@ -347,7 +356,8 @@ def _make_scores_kernel(want_cond: bool):
 
         Layout (SPEED.md lesson 1): edges outer, particles inner, so every inner loop is a long,
         contiguous, branch-free run over particles.  A particle's CDF is 0 at every edge below
-        C_i - T_CUT sigma_i and 1 above C_i + T_CUT sigma_i (Phi(-8.5) < eps/2), so only the edges of
+        C_i - T_CUT sigma_i and 1 above C_i + T_CUT sigma_i (T_CUT = KERNEL_T_CUT = 7.5: ``KERNEL_T_CUT``
+        bounds the effect), so only the edges of
         its window [j0_i, j1_i) (``_windows``) need the normal tail.  Particles are counting-sorted by
         j1_i; then at edge j the particles whose window has closed form a prefix [0, a_j) and, from
         b_j on, every particle's window starts after edge j, so the edge is evaluated for the run
@@ -471,9 +481,9 @@ def _table_scores_kernel(conc, w, sigma_env, beta, edges, g_lo, dg, want_cond, t
         for j in range(n_cells):
             if j < n_edges:
                 t = (edges[j] - cm) * inv_s
-                if t < -_T_CUT:
+                if t < -T_CUT:
                     f = 0.0
-                elif t > _T_CUT:
+                elif t > T_CUT:
                     f = 1.0
                 else:
                     f = 0.5 * math.erfc(-t * _INV_SQRT2)
@@ -660,7 +670,7 @@ def cell_scores(conc, weights, sensor: SensorModel, grid: ReadingGrid, want_mi: 
         sensor: the sensor model (sigma_env, beta).
         grid: the reading grid.
         want_mi: False skips the conditional term (returned as zeros).
-        method: "exact" (default: one erfc per particle and edge within 8.5 sigma) or "table" (cell
+        method: "exact" (default: one erfc per particle and edge within 7.5 sigma) or "table" (cell
             probabilities tabulated per decision at nodes uniform in the variance-stabilised reading,
             ``nodes_per_sigma`` nodes per sigma_T, particles interpolated linearly between nodes;
             SPEED.md lesson 2).  The table method's MI differs from the exact one by ~1e-4 relative
