@@ -1,0 +1,60 @@
+"""Print a markdown table of the committed 1,000-scenario results of the training-free planners,
+beside the paper's Table III / VI numbers (labelled as the paper's).
+
+Usage: python scripts/results_table.py [results]
+"""
+
+from __future__ import annotations
+
+import sys
+import tomllib
+from pathlib import Path
+
+from ste_bench.report.metrics import mean_travel_distance, paired_comparison, success_rate
+from ste_bench.runner.records import load_results
+
+PLANNERS = ("infotaxis", "entrotaxis")
+ENVS = ("env1", "env2", "real_a", "real_b")
+
+
+def main(root: str) -> None:
+    paper = tomllib.loads(Path("paper_tables/paper_numbers.toml").read_text())
+    print("| planner | env | n | SR (ours, 95% CI) | MTD m (ours, 95% CI) | mean steps | paper SR | paper MTD / SN |")
+    print("|---|---|---|---|---|---|---|---|")
+    for planner in PLANNERS:
+        for env in ENVS:
+            d = Path(root) / env / planner
+            if not (d / "episodes.csv").is_file():
+                continue
+            df = load_results(d)
+            sr = success_rate(df["success"].to_numpy())
+            m = mean_travel_distance(df["distance_m"].to_numpy(), df["success"].to_numpy())
+            if env.startswith("env"):
+                p = paper["table3"].get(env, {}).get(planner, {})
+                p_sr, p_2 = p.get("sr", "-"), p.get("mtd", "-")
+            else:
+                p = paper["table6"].get(planner, {}).get(env, {})
+                p_sr, p_2 = p.get("sr", "-"), (f"SN {p['sn']} (real gym, 10 trials)" if p else "-")
+            print(f"| {planner} | {env} | {len(df)} | {sr.format(scale=100, digits=1, unit='%')} "
+                  f"| {m.format(digits=1)} | {df['steps'].mean():.1f} | {p_sr} | {p_2} |")
+
+
+def paired(root: str, a: str = "infotaxis", b: str = "entrotaxis") -> None:
+    """Paired comparison of two planners on the same frozen scenarios, per env."""
+    print(f"\n| env | n shared | SR {a} - {b} (95% paired bootstrap CI) | {a} only / {b} only | McNemar p "
+          f"| MTD {a} - {b} on scenarios both solved, m |")
+    print("|---|---|---|---|---|---|")
+    for env in ENVS:
+        da, db = Path(root) / env / a, Path(root) / env / b
+        if not ((da / "episodes.csv").is_file() and (db / "episodes.csv").is_file()):
+            continue
+        ra, rb = load_results(da), load_results(db)
+        c = paired_comparison(ra["scenario_id"], ra["success"], ra["distance_m"],
+                              rb["scenario_id"], rb["success"], rb["distance_m"])
+        print(f"| {env} | {c.n_shared} | {c.sr_diff.format(scale=100, digits=1, unit='pp')} "
+              f"| {c.a_only} / {c.b_only} | {c.mcnemar_p:.2g} | {c.mtd_diff.format(digits=1)} |")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "results")
+    paired(sys.argv[1] if len(sys.argv) > 1 else "results")
