@@ -168,6 +168,25 @@ def test_normal_tail_within_a_smaller_cut_equals_normal_tail_inside_and_zero_out
     assert normal_tail_ref(np.array([cut]))[0] < 3.3e-14
 
 
+def test_normal_tail_split_recombines_to_normal_tail_within():
+    """h * fast_exp(g) from ``normal_tail_split`` is ``normal_tail_within`` (same operations; the
+    exact information kernel runs the two halves in separate loops), and exactly 0.0 beyond the cut."""
+    from ste_bench.belief.information import KERNEL_T_CUT
+    cut = KERNEL_T_CUT
+    t = grid(-cut, cut, n=100_001)
+    got = np.empty_like(t)
+    S.normal_tail_split_array(t, cut, got)
+    want = np.empty_like(t)
+    S.normal_tail_within_array(t, cut, want)
+    assert max_rel(got, want) <= 2.3e-16  # bit for bit up to fastmath's contraction freedom
+    assert max_rel(got, normal_tail_ref(t)) < 3.5e-14
+    beyond = np.r_[np.nextafter(cut, np.inf), grid(cut, 40.0, n=2_001)[1:], 1e300]
+    beyond = np.r_[beyond, -beyond]
+    out = np.empty_like(beyond)
+    S.normal_tail_split_array(beyond, cut, out)
+    assert np.all(out == 0.0)
+
+
 # ----------------------------------------------------------------------------------------------------
 # log_unit_interval (absolute error, for the P log P terms)
 # ----------------------------------------------------------------------------------------------------

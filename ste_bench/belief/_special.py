@@ -254,6 +254,58 @@ def normal_tail_within(t, cut):
     return 0.0 if a > cut else q
 
 
+#: Exponent argument ``normal_tail_split`` returns beyond the cut: ``fast_exp`` of it is exactly 0.0.
+TAIL_FLUSH_ARG = -1000.0
+
+
+@njit(inline="always")
+def normal_tail_split(t, cut):
+    """``normal_tail_within(t, cut)`` stopped before its exp: returns (g, h) with
+    ``normal_tail_within(t, cut) == h * fast_exp(g)`` (the same operations, so the same value);
+    g = ``TAIL_FLUSH_ARG`` (fast_exp -> exactly 0.0) for |t| > cut; h = t_NR / 2 in (0, 1/2].
+
+    Why: a kernel can run the division and polynomial (this function) and the exp in two separate
+    particle loops.  One loop doing all of it (plus a log) is a ~200-cycle dependency chain per vector
+    that fills the out-of-order scheduler, so its vector iterations barely overlap; shorter loops
+    overlap (measured: the exact information kernel ~25% faster, ``information.py``).  Branch-free.
+    """
+    a = abs(t)
+    z = min(a, cut) * _INV_SQRT2
+    tt = 2.0 / (2.0 + z)
+    u = (tt - _T_LO) * _U_SCALE - 1.0
+    u2 = u * u
+    u4 = u2 * u2
+    u8 = u4 * u4
+    u16 = u8 * u8
+    a0 = _P[0] + _P[1] * u
+    a1 = _P[2] + _P[3] * u
+    a2 = _P[4] + _P[5] * u
+    a3 = _P[6] + _P[7] * u
+    a4 = _P[8] + _P[9] * u
+    a5 = _P[10] + _P[11] * u
+    a6 = _P[12] + _P[13] * u
+    a7 = _P[14] + _P[15] * u
+    a8 = _P[16] + _P[17] * u
+    b0 = a0 + a1 * u2
+    b1 = a2 + a3 * u2
+    b2 = a4 + a5 * u2
+    b3 = a6 + a7 * u2
+    b4 = a8 + _P[18] * u2
+    c0 = b0 + b1 * u4
+    c1 = b2 + b3 * u4
+    p = (c0 + c1 * u8) + b4 * u16
+    g = TAIL_FLUSH_ARG if a > cut else p - z * z
+    return g, 0.5 * tt
+
+
+@njit
+def normal_tail_split_array(t, cut, out):
+    """``out[i] = h * fast_exp(g)`` with ``(g, h) = normal_tail_split(t[i], cut)`` (tests)."""
+    for i in range(t.shape[0]):
+        g, h = normal_tail_split(t[i], cut)
+        out[i] = h * fast_exp(g)
+
+
 @njit
 def normal_tail_within_array(t, cut, out):
     """``out[i] = normal_tail_within(t[i], cut)`` (tests)."""
@@ -315,6 +367,6 @@ def normal_tail_array(t, out):
 
 
 __all__ = ["T_CUT", "LOG_UNIT_ABS_ERR", "LOG_UNIT_REL_ERR", "log_unit_interval", "log_unit_interval_array",
-           "normal_tail_within",
+           "normal_tail_within", "normal_tail_split", "normal_tail_split_array", "TAIL_FLUSH_ARG",
            "normal_tail_within_array", "erfc", "erfc_pos", "normal_cdf", "normal_tail", "erfc_array",
            "normal_cdf_array", "normal_tail_array"]

@@ -49,10 +49,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import njit
-from ..sim._fastmath import fast_log
+from ..sim._fastmath import fast_exp, fast_log
 from ..sim.plume import PlumeParams, concentration_kernel
 from ..sim.sensor import SensorModel
-from ._special import T_CUT, log_unit_interval, normal_tail_within
+from ._special import T_CUT, log_unit_interval, normal_tail_split
 from .view import BeliefView
 
 #: Default number of reading cells (including the two open end cells).
@@ -301,35 +301,51 @@ def _make_scores_kernel(want_cond: bool):
     """
 
     @njit(inline="always", cache=False)
-    def edge_pass(e, c, inv_s, w, q_prev, up_prev):
+    def edge_pass(e, c, inv_s, w, q_prev, up_prev, ga, hs):
         """One interior edge b_j for a contiguous run of (sorted) particles: returns this edge's cell
         (j) contributions (sum_i w_i P_ij, sum_i w_i P_ij log P_ij) and advances each particle's CDF
-        state.
+        state.  ``ga`` and ``hs`` are scratch slices of the run's length.
 
         State per particle: q_prev = the smaller normal tail at the previous edge, up_prev = 1.0 when
         that edge was above C_i (t > 0).  P_ij = F_j - F_{j-1} is then formed from the two tails
         directly when both edges are above C_i (q_{j-1} - q_j), so upper-tail cells keep their relative
         accuracy instead of the 1 - (1 - eps) cancellation.  Arithmetic selects only, no branches: the
-        loop vectorises.  Arguments are slices starting at index 0, so Numba's negative-index
+        loops vectorise.  Arguments are slices starting at index 0, so Numba's negative-index
         wraparound (which turns the loads and stores into gathers/scatters and blocks SIMD) is provably
         not needed.
+
+        Three loops instead of one (loop fission, measured): (1) the tail's division and polynomial
+        (``normal_tail_split``), (2) its exp, the CDF state and P, (3) the P log P terms.  Fused, each
+        vector iteration was one ~200-cycle dependency chain that filled the out-of-order scheduler, so
+        iterations barely overlapped; the shorter loops overlap (exact kernel 1.0 -> 0.75 ms, H(Z)-only
+        kernel 0.66 -> 0.58 ms on the 2,000-particle benchmark).  Same operations, so the same values
+        up to fastmath's freedom in the reductions.
         """
         pj = 0.0
         hj = 0.0
-        for i in range(c.shape[0]):
+        m = c.shape[0]
+        for i in range(m):
             t = (e - c[i]) * inv_s[i]
-            q = normal_tail_within(t, _T_CUT)
-            up = 1.0 if t > 0.0 else 0.0
+            g, h = normal_tail_split(t, _T_CUT)
+            ga[i] = g
+            hs[i] = h if t > 0.0 else -h  # the sign carries "this edge is above C_i"
+        for i in range(m):
+            hv = hs[i]
+            q = abs(hv) * fast_exp(ga[i])
+            up = 1.0 if hv > 0.0 else 0.0
             f = q + up * (1.0 - 2.0 * q)  # Phi(t)
             uv = up_prev[i]
             qv = q_prev[i]
             p = max(uv * (qv - q) + (1.0 - uv) * (f - qv), 0.0)
             q_prev[i] = q
             up_prev[i] = up
-            wp = w[i] * p
-            pj += wp
-            if want_cond:  # compile-time constant: Entrotaxis has no log in its loop
-                hj += wp * log_unit_interval(max(p, _TINY))
+            pj += w[i] * p
+            if want_cond:
+                ga[i] = p
+        if want_cond:  # compile-time constant: Entrotaxis has no log loop
+            for i in range(m):
+                p = ga[i]
+                hj += w[i] * p * log_unit_interval(max(p, _TINY))
         return pj, hj
 
     @njit(inline="always", cache=False)
@@ -380,6 +396,8 @@ def _make_scores_kernel(want_cond: bool):
         sj0 = np.empty(n, np.int64)
         q_prev = np.empty(n)
         up_prev = np.empty(n)
+        g_buf = np.empty(n)
+        h_buf = np.empty(n)
         hist = np.empty(n_edges + 2, np.int64)
         b_run = np.empty(n_edges, np.int64)
         a_run = np.empty(n_edges + 2, np.int64)
@@ -424,7 +442,7 @@ def _make_scores_kernel(want_cond: bool):
                     b1 = b_run[j]
                     if b1 > a1:
                         p2, h2 = edge_pass(edges[j], sc[a1:b1], si[a1:b1], sw[a1:b1], q_prev[a1:b1],
-                                           up_prev[a1:b1])
+                                           up_prev[a1:b1], g_buf[a1:b1], h_buf[a1:b1])
                         pj += p2
                         hj += h2
                 pbar[j] = pj
