@@ -178,16 +178,10 @@ _P = (-0.5025036018240648, 0.5163561945230292, 0.005728107119982076, -0.02166163
 
 
 @njit(inline="always")
-def normal_tail(t):
-    """Q(|t|) = Phi(-|t|) = erfc(|t| / sqrt 2) / 2, the smaller tail of the standard normal at t.
-
-    Relative error < 3.5e-14 for |t| <= T_CUT (measured 3.14e-14, ``tests/test_special.py``); exactly
-    0.0 for |t| > T_CUT.
-    Phi(t) itself is ``1 - Q`` for t > 0 and ``Q`` otherwise; keeping the tail lets callers difference
-    two upper-tail CDF values without the 1 - (1 - eps) cancellation.  Branch-free.
-    """
-    a = abs(t)
-    z = min(a, T_CUT) * _INV_SQRT2
+def _tail_parts(a, cut):
+    """The shared core of the normal-tail functions for a = |t|: (z, tt, p) with
+    Q(a) = 0.5 tt exp(p - z^2) for a <= cut, z = min(a, cut) / sqrt 2 and tt = 2 / (2 + z)."""
+    z = min(a, cut) * _INV_SQRT2
     tt = 2.0 / (2.0 + z)
     u = (tt - _T_LO) * _U_SCALE - 1.0
     # Estrin's scheme: the same polynomial as Horner, but a dependency chain of 5 FMAs instead of 18,
@@ -213,8 +207,19 @@ def normal_tail(t):
     c0 = b0 + b1 * u4
     c1 = b2 + b3 * u4
     p = (c0 + c1 * u8) + b4 * u16
-    q = 0.5 * tt * fast_exp(p - z * z)
-    return 0.0 if a > T_CUT else q
+    return z, tt, p
+
+
+@njit(inline="always")
+def normal_tail(t):
+    """Q(|t|) = Phi(-|t|) = erfc(|t| / sqrt 2) / 2, the smaller tail of the standard normal at t.
+
+    Relative error < 3.5e-14 for |t| <= T_CUT (measured 3.14e-14, ``tests/test_special.py``); exactly
+    0.0 for |t| > T_CUT.
+    Phi(t) itself is ``1 - Q`` for t > 0 and ``Q`` otherwise; keeping the tail lets callers difference
+    two upper-tail CDF values without the 1 - (1 - eps) cancellation.  Branch-free.
+    """
+    return normal_tail_within(t, T_CUT)
 
 
 @njit(inline="always")
@@ -226,30 +231,7 @@ def normal_tail_within(t, cut):
     ``KERNEL_T_CUT``).
     """
     a = abs(t)
-    z = min(a, cut) * _INV_SQRT2
-    tt = 2.0 / (2.0 + z)
-    u = (tt - _T_LO) * _U_SCALE - 1.0
-    u2 = u * u
-    u4 = u2 * u2
-    u8 = u4 * u4
-    u16 = u8 * u8
-    a0 = _P[0] + _P[1] * u
-    a1 = _P[2] + _P[3] * u
-    a2 = _P[4] + _P[5] * u
-    a3 = _P[6] + _P[7] * u
-    a4 = _P[8] + _P[9] * u
-    a5 = _P[10] + _P[11] * u
-    a6 = _P[12] + _P[13] * u
-    a7 = _P[14] + _P[15] * u
-    a8 = _P[16] + _P[17] * u
-    b0 = a0 + a1 * u2
-    b1 = a2 + a3 * u2
-    b2 = a4 + a5 * u2
-    b3 = a6 + a7 * u2
-    b4 = a8 + _P[18] * u2
-    c0 = b0 + b1 * u4
-    c1 = b2 + b3 * u4
-    p = (c0 + c1 * u8) + b4 * u16
+    z, tt, p = _tail_parts(a, cut)
     q = 0.5 * tt * fast_exp(p - z * z)
     return 0.0 if a > cut else q
 
@@ -270,30 +252,7 @@ def normal_tail_split(t, cut):
     overlap (measured: the exact information kernel ~25% faster, ``information.py``).  Branch-free.
     """
     a = abs(t)
-    z = min(a, cut) * _INV_SQRT2
-    tt = 2.0 / (2.0 + z)
-    u = (tt - _T_LO) * _U_SCALE - 1.0
-    u2 = u * u
-    u4 = u2 * u2
-    u8 = u4 * u4
-    u16 = u8 * u8
-    a0 = _P[0] + _P[1] * u
-    a1 = _P[2] + _P[3] * u
-    a2 = _P[4] + _P[5] * u
-    a3 = _P[6] + _P[7] * u
-    a4 = _P[8] + _P[9] * u
-    a5 = _P[10] + _P[11] * u
-    a6 = _P[12] + _P[13] * u
-    a7 = _P[14] + _P[15] * u
-    a8 = _P[16] + _P[17] * u
-    b0 = a0 + a1 * u2
-    b1 = a2 + a3 * u2
-    b2 = a4 + a5 * u2
-    b3 = a6 + a7 * u2
-    b4 = a8 + _P[18] * u2
-    c0 = b0 + b1 * u4
-    c1 = b2 + b3 * u4
-    p = (c0 + c1 * u8) + b4 * u16
+    z, tt, p = _tail_parts(a, cut)
     g = TAIL_FLUSH_ARG if a > cut else p - z * z
     return g, 0.5 * tt
 
