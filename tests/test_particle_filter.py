@@ -124,7 +124,8 @@ def test_resample_move_matches_twin():
 @pytest.mark.parametrize("t_len", [0, 1, 15, 16, 17, 37, 300])
 @pytest.mark.parametrize(("sigma_env", "beta", "q_max", "z_scale"), [(0.4, 0.25, 5e3, 1.0),
                                                                      (1e-12, 0.0, 1e6, 1e90),
-                                                                     (1e-12, 1.0, 1e60, 1e3)])
+                                                                     (1e-12, 1.0, 1e60, 1e3),
+                                                                     (0.4, 0.25, 1e200, 1.0)])
 def test_blocked_history_loglik_matches_twin(t_len, sigma_env, beta, q_max, z_scale):
     """The history loop's one-log-per-block sum equals the per-reading sum, across block edges and
     for extreme noise levels, release rates and readings (s2 from 1e-24 to ~1e115)."""
@@ -138,6 +139,19 @@ def test_blocked_history_loglik_matches_twin(t_len, sigma_env, beta, q_max, z_sc
                     got)
     ref = history_loglik_np(x, y, q, pos, z, PLUME_ARGS, sigma_env, beta)
     np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+
+
+def test_absurd_release_rates_keep_distinct_finite_likelihoods():
+    """q up to 1e200 (C far past 1e115, where sigma_T^2 overflowed before the clamp and every particle got
+    the same WRONG log-likelihood): with C clamped at C_MAX the weights stay finite and equal the twin's,
+    which evaluates the clamped likelihood in plain NumPy."""
+    q_prior = (0.0, 1e200)
+    pf = ParticleFilter(500, AREA, q_prior, PLUME, SENSOR, np.random.default_rng(3))
+    tw = NumpyParticleFilter(500, AREA, q_prior, PLUME, SENSOR, np.random.default_rng(3))
+    for pos, z in (((30.0, 30.0), 1.0), ((10.0, 50.0), 2e3), ((45.0, 5.0), 3.0)):
+        assert pf.update(pos, z) == tw.update(pos, z)
+        assert np.isfinite(pf.log_weights).all() and np.isclose(pf.weights.sum(), 1.0)
+        np.testing.assert_allclose(pf.weights, tw.weights, rtol=1e-8, atol=1e-300)
 
 
 def test_whole_filter_matches_numpy_twin():

@@ -43,7 +43,7 @@ from ..sim._fastmath import (
     log_of_split_product,
 )
 from ..sim.plume import K_INV_4PI_D, K_INV_LAMBDA, K_R_MIN, K_WIND_X, K_WIND_Y, PlumeParams
-from ..sim.sensor import HALF_LOG_2PI, RESIDUAL_CLAMP, SensorModel
+from ..sim.sensor import C_MAX, HALF_LOG_2PI, RESIDUAL_CLAMP, SensorModel
 from .view import BeliefView
 
 #: Dimension of theta = (x, y, q) for the kernel-density bandwidth rule.
@@ -77,7 +77,8 @@ def _fused_loglik(px, py, z, xs, ys, qs, inv_4pi_d, wind_x, wind_y, inv_lambda, 
     dx = px - xs
     dy = py - ys
     r = max(math.sqrt(dx * dx + dy * dy), r_min)
-    a = qs * inv_4pi_d * fast_exp(wind_x * dx - wind_y * dy - r * inv_lambda)
+    # a = C r; C is clamped at C_MAX (sim.sensor) so nn below cannot overflow for absurd q.
+    a = min(qs * inv_4pi_d * fast_exp(wind_x * dx - wind_y * dy - r * inv_lambda), C_MAX * r)
     lim = RESIDUAL_CLAMP * r
     dr = min(max(z * r - a, -lim), lim)
     r2 = r * r
@@ -197,7 +198,7 @@ def _history_loglik(cx, cy, cq, pos, zs, t_len, k, sigma_env2, beta2, out):
                 dx = px - cx[j]
                 dy = py - cy[j]
                 r = max(math.sqrt(dx * dx + dy * dy), r_min)
-                a = cq[j] * inv_4pi_d * fast_exp(wind_x * dx - wind_y * dy - r * inv_lambda)
+                a = min(cq[j] * inv_4pi_d * fast_exp(wind_x * dx - wind_y * dy - r * inv_lambda), C_MAX * r)
                 lim = RESIDUAL_CLAMP * r
                 dr = min(max(z * r - a, -lim), lim)
                 r2 = r * r

@@ -8,6 +8,13 @@ the paper's typesetting dropped).
 sensor would; the likelihood stays the plain Gaussian either way, so leave it False unless you study
 that model mismatch on purpose.
 
+Absurd hypotheses: the predicted concentration is clamped at ``C_MAX`` (1e60) inside the likelihood,
+so sigma_T^2 = sigma_env^2 + beta^2 C^2 cannot overflow (q ~ 1e120 would otherwise overflow and give
+the same wrong log-likelihood to every particle).  1e60, not 1e300: the particle filter's fused
+kernels form products such as N^2 / (N r^2) that fastmath may reassociate, so every intermediate must
+stay finite in any order (with C <= 1e60 they stay below ~1e250 for r up to 1e3 m).  No physical
+release comes near it.
+
 Absurd readings: the residual |z - C| is clamped at ``RESIDUAL_CLAMP`` (1e100) and ``sigma_env`` must
 be >= ``MIN_SIGMA_ENV`` (1e-12), so every log-likelihood is finite (>= -5e223) for ANY finite reading,
 e.g. z = 1e300; the particle filter's weights then stay finite and normalised.  A clamped residual is
@@ -28,6 +35,8 @@ from ._fastmath import fast_log
 HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
 #: |z - C| is clamped here so (z - C)^2 / sigma_T^2 <= 1e200 / MIN_SIGMA_ENV^2 stays finite.
 RESIDUAL_CLAMP = 1e100
+#: Predicted concentrations are clamped here inside the likelihood (module docstring).
+C_MAX = 1e60
 #: Smallest accepted sigma_env (concentration units); see the module docstring.
 MIN_SIGMA_ENV = 1e-12
 
@@ -71,6 +80,7 @@ class SensorModel:
 @njit(inline="always")
 def _loglik(z, c, sigma_env2, beta2):
     """log N(z; c, sigma_env^2 + beta^2 c^2) (Eq. 3), branch-free and finite for any finite z."""
+    c = min(c, C_MAX)
     s2 = sigma_env2 + beta2 * c * c
     d = min(max(z - c, -RESIDUAL_CLAMP), RESIDUAL_CLAMP)
     return -0.5 * (d * d / s2 + fast_log(s2)) - HALF_LOG_2PI

@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 RESIDUAL_CLAMP = 1e100  # same documented clamp as ste_bench.sim.sensor
+C_MAX = 1e60  # predicted concentrations are clamped here inside the likelihood (ste_bench.sim.sensor)
 
 
 def concentration_np(px, py, xs, ys, qs, D, tau, V, chi, r_min=0.1):
@@ -31,7 +32,7 @@ def concentration_np(px, py, xs, ys, qs, D, tau, V, chi, r_min=0.1):
 
 def log_likelihood_np(z, c, sigma_env, beta):
     """Eq. 3: log N(z; c, sigma_env^2 + (beta c)^2), residual clamped at 1e100 as documented."""
-    c = np.asarray(c, dtype=np.float64)
+    c = np.minimum(np.asarray(c, dtype=np.float64), C_MAX)
     s2 = sigma_env**2 + (beta * c) ** 2
     d = np.clip(z - c, -RESIDUAL_CLAMP, RESIDUAL_CLAMP)
     return -0.5 * d**2 / s2 - 0.5 * np.log(s2) - 0.5 * math.log(2.0 * math.pi)
