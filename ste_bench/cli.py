@@ -5,6 +5,7 @@
                   [--no-progress]
     ste-bench list
     ste-bench summary DIR
+    ste-bench compare DIR_A DIR_B
 
 ``run`` scores a planner on the first N (default 1000) frozen eval scenarios of the env, or on N fresh
 scenarios of the eval branch drawn with ``--seed S``; rows go to ``DIR/<env>/<planner>[__<variant>]``
@@ -231,6 +232,44 @@ def _cmd_summary(args) -> int:
     return 0
 
 
+def _cmd_compare(args) -> int:
+    from .report.metrics import paired_comparison
+    from .runner.records import CSV_NAME, load_results, read_manifest
+
+    frames, sources = [], []
+    for d in (args.a, args.b):
+        path = Path(d)
+        if not (path / CSV_NAME).is_file():
+            return _fail(f"{path} has no {CSV_NAME}; give two results folders written by `ste-bench run`")
+        try:
+            frames.append(load_results(path))
+            manifest = read_manifest(path) or {}
+        except ValueError as err:
+            return _fail(f"cannot read {path}: {err}")
+        sources.append(manifest.get("config", {}).get("scenarios"))
+    a, b = frames
+    # Scenario ids pair episodes only within one draw (the frozen set, or one --seed).
+    if sources[0] != sources[1]:
+        return _fail(f"{args.a} used scenarios {sources[0]} but {args.b} used {sources[1]}: "
+                     "pair runs made on the same draw (both frozen, or the same --seed)")
+    if len(a) and len(b) and (a["env"].iloc[0] != b["env"].iloc[0]):
+        return _fail(f"{args.a} is on {a['env'].iloc[0]} but {args.b} on {b['env'].iloc[0]}: "
+                     "a paired comparison needs the same env's scenarios")
+    c = paired_comparison(a["scenario_id"], a["success"], a["distance_m"],
+                          b["scenario_id"], b["success"], b["distance_m"])
+    if c.n_shared == 0:
+        return _fail("the two folders share no scenario ids; run both on the same frozen set or --seed")
+    name_a = a["planner"].iloc[0] + ("" if a["variant"].iloc[0] == "default" else f"__{a['variant'].iloc[0]}")
+    name_b = b["planner"].iloc[0] + ("" if b["variant"].iloc[0] == "default" else f"__{b['variant'].iloc[0]}")
+    print(f"A = {name_a} ({args.a}), B = {name_b} ({args.b}), {c.n_shared} shared scenarios")
+    print(f"  SR A / B:                 {100 * c.sr_a:.1f} % / {100 * c.sr_b:.1f} %")
+    print(f"  SR A - B:                 {c.sr_diff.format(scale=100, digits=1, unit='pp')}")
+    print(f"  solved by A only / B only: {c.a_only} / {c.b_only}  (exact McNemar p = {c.mcnemar_p:.3g})")
+    print(f"  MTD A - B (both solved):  {c.mtd_diff.format(digits=1, unit='m')}")
+    print("  (95% CIs: paired percentile bootstrap over the shared scenarios, seeded)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="ste-bench", description="Benchmark source term estimation planners.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -261,6 +300,10 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("summary", help="re-print the metrics of a results folder (or every one below it)")
     s.add_argument("dir", help="a results folder, an env folder or the results root")
     s.set_defaults(func=_cmd_summary)
+    c = sub.add_parser("compare", help="paired comparison of two results folders on their shared scenarios")
+    c.add_argument("a", help="results folder of planner A (e.g. results/env2/infotaxis)")
+    c.add_argument("b", help="results folder of planner B")
+    c.set_defaults(func=_cmd_compare)
     return p
 
 

@@ -166,3 +166,20 @@ def test_env_set_overrides_are_validated():
     assert apply_env_overrides(env, ["D_range=[1.0, 2.0]"], frozen=False).D_range == (1.0, 2.0)
     with pytest.raises(ValueError, match="convergence_metric"):
         apply_env_overrides(env, ["convergence_metric=furlongs"], frozen=True)
+
+
+def test_compare_pairs_two_planners_on_shared_scenarios(tiny, tmp_path, capsys):
+    assert main(["run", "--agent", "head_to_estimate", "--episodes", "4", *tiny]) == 0
+    assert main(["run", "--agent", "random_heading", "--episodes", "4", *tiny]) == 0
+    capsys.readouterr()
+    assert main(["compare", "results/tiny/head_to_estimate", "results/tiny/random_heading"]) == 0
+    out = capsys.readouterr().out
+    assert "4 shared scenarios" in out and "McNemar" in out and "SR A - B" in out
+    # Another draw (--seed 1) has the same ids but other scenarios: refused, not silently paired.
+    other = ["--env", "tiny.toml", "--seed", "1", "--no-progress", "--out", "other"]
+    assert main(["run", "--agent", "random_heading", "--episodes", "4", *other]) == 0
+    capsys.readouterr()
+    assert main(["compare", "results/tiny/head_to_estimate", "other/tiny/random_heading"]) == 2
+    assert "same draw" in _one_line_error(capsys)
+    assert main(["compare", "results/tiny/head_to_estimate", "nowhere"]) == 2
+    assert "no episodes.csv" in _one_line_error(capsys)
