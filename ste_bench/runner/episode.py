@@ -146,7 +146,9 @@ def _loop(planner: Planner, task: Task, scenario: Scenario, headings: list[float
     times_ns: list[int] = []
     steps = 0
     while True:
-        stat = float(pf.convergence_stat(task.convergence_metric))
+        # One view per step: its moments, computed once for the stop rule, serve the planner too.
+        belief = pf.view()
+        stat = float(belief.convergence_stat(task.convergence_metric))
         if stat < task.convergence_threshold:
             reason = "converged"
             break
@@ -159,7 +161,7 @@ def _loop(planner: Planner, task: Task, scenario: Scenario, headings: list[float
             reading=z,
             positions=_readonly(pf.positions),
             readings=_readonly(pf.readings),
-            belief=pf.view(),
+            belief=belief,
         )
         t0 = time.perf_counter_ns()
         raw = planner.act(obs)
