@@ -28,3 +28,20 @@ def njit(*args, **kwargs):
     if args and callable(args[0]):
         return numba.njit(**options)(args[0])
     return numba.njit(*args, **options)
+
+
+def elementwise(scalar_fn, name: str):
+    """An njit kernel ``name(x, out)``: ``out[i] = scalar_fn(x[i])`` for (N,) float64 arrays.
+
+    The array form of a scalar inline kernel, for tests and benchmarks that compare it with a NumPy
+    reference.  Not cached: the kernel closes over ``scalar_fn``, and Numba reuses a cached closure
+    only while the captured function is unchanged, which it cannot check (see ``cache=True`` above).
+    """
+
+    def kernel(x, out):
+        for i in range(x.shape[0]):
+            out[i] = scalar_fn(x[i])
+
+    kernel.__name__ = kernel.__qualname__ = name
+    kernel.__doc__ = f"``out[i] = {scalar_fn.__name__}(x[i])`` for (N,) float64 arrays (tests and benchmarks)."
+    return njit(kernel, cache=False)

@@ -27,8 +27,8 @@ from __future__ import annotations
 
 import math
 
-from .._jit import njit
-from ..sim._fastmath import LN2_HI, LN2_LO, SQRT2, _f64_as_i64, _i64_as_f64, fast_exp
+from .._jit import elementwise, njit
+from ..sim._fastmath import LN2_HI, LN2_LO, fast_exp, log_reduce
 
 # NR3 Erf::cof[0..23]; entries 24..27 (|c| < 2e-15) are dropped (module docstring).
 _C0 = -1.3026537197817094
@@ -141,18 +141,10 @@ def normal_cdf(t):
     return 1.0 - half if t > 0.0 else half
 
 
-@njit
-def erfc_array(x, out):
-    """``out[i] = erfc(x[i])`` for (N,) float64 arrays (tests and benchmarks)."""
-    for i in range(x.shape[0]):
-        out[i] = erfc(x[i])
+erfc_array = elementwise(erfc, "erfc_array")
 
 
-@njit
-def normal_cdf_array(t, out):
-    """``out[i] = normal_cdf(t[i])`` for (N,) float64 arrays (tests and benchmarks)."""
-    for i in range(t.shape[0]):
-        out[i] = normal_cdf(t[i])
+normal_cdf_array = elementwise(normal_cdf, "normal_cdf_array")
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -298,31 +290,17 @@ def log_unit_interval(x):
     log is weighted by w_i P): the same mantissa/exponent split and atanh variable as ``fast_log``, but
     a degree-4 Chebyshev fit in s^2 instead of the 11-term series (6 fewer FMAs per call).  Branch-free.
     """
-    bits = _f64_as_i64(x)
-    e = (bits >> 52) - 1023
-    m = _i64_as_f64((bits & 0x000FFFFFFFFFFFFF) | 0x3FF0000000000000)  # mantissa in [1, 2)
-    big = m > SQRT2
-    m = m * 0.5 if big else m
-    ef = float(e + 1) if big else float(e)
-    s = (m - 1.0) / (m + 1.0)
+    ef, s = log_reduce(x)
     s2 = s * s
     s4 = s2 * s2
     p = (_LOG_G[0] + _LOG_G[1] * s2) + (_LOG_G[2] + _LOG_G[3] * s2) * s4 + _LOG_G[4] * (s4 * s4)
     return ef * LN2_HI + (2.0 * s + (s * s2 * p + ef * LN2_LO))
 
 
-@njit
-def log_unit_interval_array(x, out):
-    """``out[i] = log_unit_interval(x[i])`` for (N,) float64 arrays (tests)."""
-    for i in range(x.shape[0]):
-        out[i] = log_unit_interval(x[i])
+log_unit_interval_array = elementwise(log_unit_interval, "log_unit_interval_array")
 
 
-@njit
-def normal_tail_array(t, out):
-    """``out[i] = normal_tail(t[i])`` for (N,) float64 arrays (tests and benchmarks)."""
-    for i in range(t.shape[0]):
-        out[i] = normal_tail(t[i])
+normal_tail_array = elementwise(normal_tail, "normal_tail_array")
 
 
 __all__ = ["T_CUT", "LOG_UNIT_ABS_ERR", "LOG_UNIT_REL_ERR", "log_unit_interval", "log_unit_interval_array",

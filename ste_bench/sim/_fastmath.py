@@ -34,7 +34,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from .._jit import njit
+from .._jit import elementwise, njit
 
 LN2_HI = 6.93147180369123816490e-01  # high part of ln 2 (Cody-Waite; trailing bits zero)
 LN2_LO = 1.90821492927058770002e-10  # ln 2 - LN2_HI
@@ -101,19 +101,27 @@ def fast_exp(x):
 
 
 @njit(inline="always")
-def fast_log(x):
-    """Natural log of a positive, finite, normal double; relative error < 3e-16.
-
-    x = 2**e * m with m in [sqrt(1/2), sqrt(2)); log m = 2 atanh(s), s = (m - 1)/(m + 1), |s| < 0.172,
-    summed as an odd series to s**23 (truncation < 1e-17 relative).
-    """
+def log_reduce(x):
+    """Range reduction shared by the vectorisable logs: x = 2**ef * m with m in [sqrt(1/2), sqrt(2)),
+    returned as (ef, s) with s = (m - 1) / (m + 1), so log x = ef ln 2 + 2 atanh(s), |s| < 0.172.
+    Branch-free (selects only); x must be a positive, finite, normal double."""
     bits = _f64_as_i64(x)
     e = (bits >> 52) - 1023
     m = _i64_as_f64((bits & 0x000FFFFFFFFFFFFF) | 0x3FF0000000000000)  # mantissa in [1, 2)
     big = m > SQRT2
     m = m * 0.5 if big else m
     ef = float(e + 1) if big else float(e)
-    s = (m - 1.0) / (m + 1.0)
+    return ef, (m - 1.0) / (m + 1.0)
+
+
+@njit(inline="always")
+def fast_log(x):
+    """Natural log of a positive, finite, normal double; relative error < 3e-16.
+
+    x = 2**e * m with m in [sqrt(1/2), sqrt(2)); log m = 2 atanh(s), s = (m - 1)/(m + 1), |s| < 0.172,
+    summed as an odd series to s**23 (truncation < 1e-17 relative).
+    """
+    ef, s = log_reduce(x)
     s2 = s * s
     p = 2.0 / 23.0
     p = p * s2 + 2.0 / 21.0
@@ -181,18 +189,10 @@ def sum_log_blocked(x, block):
     return total
 
 
-@njit
-def exp_array(x, out):
-    """``out[i] = fast_exp(x[i])`` for (N,) float64 arrays (used by tests and benchmarks)."""
-    for i in range(x.shape[0]):
-        out[i] = fast_exp(x[i])
+exp_array = elementwise(fast_exp, "exp_array")
 
 
-@njit
-def log_array(x, out):
-    """``out[i] = fast_log(x[i])`` for (N,) float64 arrays (used by tests and benchmarks)."""
-    for i in range(x.shape[0]):
-        out[i] = fast_log(x[i])
+log_array = elementwise(fast_log, "log_array")
 
 
 __all__ = [
