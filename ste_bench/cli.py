@@ -158,6 +158,16 @@ def _cmd_run(args) -> int:
         return _fail(f"--seed {args.seed} must be >= 0")
     try:
         config = parse_config(args.config)
+        variant = args.variant
+        from .registry import planner_class
+
+        if planner_class(args.agent).needs_training and args.checkpoint is None and "checkpoint" not in config:
+            return _fail(f"{args.agent} is a learned planner: pass --checkpoint PATH of a model from "
+                         f"`ste-bench train --agent {args.agent} --env {args.env}`")
+        if args.checkpoint is not None:
+            config["checkpoint"] = str(Path(args.checkpoint).resolve())
+            if variant == "default":
+                variant = _checkpoint_variant(args.agent, config["checkpoint"])
         env = apply_env_overrides(load_env(args.env), args.env_set, frozen=args.seed is None)
         if args.seed is None:
             scenarios = frozen_eval_scenarios(env)
@@ -169,7 +179,7 @@ def _cmd_run(args) -> int:
         else:
             scenarios = sample_scenarios(env, args.episodes, seed=args.seed)
             source, where = {"kind": "seed", "seed": args.seed}, f"eval branch, seed {args.seed}"
-        result = evaluate(args.agent, config, env, scenarios, args.workers, args.out, variant=args.variant,
+        result = evaluate(args.agent, config, env, scenarios, args.workers, args.out, variant=variant,
                           progress=not args.no_progress, scenario_source=source, repair=args.repair)
         df = load_results(result.run_dir)
     except Interrupted as err:
@@ -183,6 +193,51 @@ def _cmd_run(args) -> int:
     header = (f"{df['planner'].iloc[0] if len(df) else args.agent} on {env.name} (v{env.version}), "
               f"{where} -> {result.run_dir} [{result.n_new} new, {result.n_skipped} already there]")
     print_summary(df, env.success_radius, header)
+    return 0
+
+
+def _checkpoint_variant(agent: str, checkpoint: str) -> str:
+    """Results label of a trained model: its profile, prefixed by its training variant unless default
+    (``short``, ``wo_curiosity-short``), so results always say which profile produced them."""
+    from .agents.common.checkpoint import read_manifest, resolve_checkpoint
+
+    manifest = read_manifest(resolve_checkpoint(checkpoint))
+    if manifest is None:
+        raise ValueError(f"{checkpoint} has no manifest.json; it was not written by `ste-bench train`")
+    profile = manifest.get("profile", {}).get("name", "unknown")
+    trained = manifest.get("variant", "default")
+    return profile if trained == "default" else f"{trained}-{profile}"
+
+
+def _cmd_train(args) -> int:
+    from .registry import planner_class
+
+    if args.seed < 0:
+        return _fail(f"--seed {args.seed} must be >= 0")
+    try:
+        from .agents.common.profiles import get_profile
+        from .envs import load_env
+
+        profile = get_profile(args.profile)
+        env = load_env(args.env)
+        cls = planner_class(args.agent)
+        if not cls.needs_training:
+            return _fail(f"planner {args.agent!r} is training-free; run it with `ste-bench run --agent {args.agent}`")
+        import torch
+
+        torch.set_num_threads(args.threads)
+        planner = cls(variant=args.variant)
+        directory = planner.learn(env.name, profile.name, Path(args.out), seed=args.seed,
+                                  progress=not args.no_progress)
+    except ValueError as err:
+        return _fail(str(err))
+    from .agents.common.checkpoint import read_manifest
+
+    m = read_manifest(directory) or {}
+    print(f"{args.agent} ({m.get('variant')}) on {env.name}, profile {profile.name}, seed {args.seed} -> {directory}\n"
+          f"  env steps {m.get('env_steps')}, gradient steps {m.get('grad_steps')}, episodes {m.get('episodes')}, "
+          f"wall {m.get('wall_time_s')} s ({m.get('env_steps_per_s')} env steps/s)\n"
+          f"  evaluate: ste-bench run --agent {args.agent} --env {env.name} --checkpoint {directory}")
     return 0
 
 
@@ -291,8 +346,22 @@ def build_parser() -> argparse.ArgumentParser:
                         "recorded in the manifest")
     r.add_argument("--repair", action="store_true",
                    help="drop a truncated final row of episodes.csv (the original is backed up)")
+    r.add_argument("--checkpoint", default=None, metavar="PATH",
+                   help="trained model of a learned planner (a training folder or its model.zip); the results "
+                        "folder is labelled with its profile unless --variant is given")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)
+
+    t = sub.add_parser("train", help="train a learned planner under a named budget profile (resumes)")
+    t.add_argument("--agent", required=True, help="a learned planner, e.g. cig_rl")
+    t.add_argument("--env", required=True, help="env1, env2 (or 1, 2), real_a, real_b, or a .toml path")
+    t.add_argument("--profile", default="short", help="smoke (seconds), short (~30 min, one core) or paper")
+    t.add_argument("--variant", default="default", help="ablation / sensitivity variant (e.g. wo_curiosity, eta_2.5)")
+    t.add_argument("--seed", type=int, default=0, help="training seed: scenario stream and network init (default 0)")
+    t.add_argument("--out", default="results", help="results root (default: ./results); folder OUT/train/...")
+    t.add_argument("--threads", type=int, default=1, help="torch threads (default 1: one core per training)")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.set_defaults(func=_cmd_train)
 
     ls = sub.add_parser("list", help="show the registered planners")
     ls.set_defaults(func=_cmd_list)

@@ -1,0 +1,86 @@
+"""Training checkpoints on disk: one folder per (env, agent, variant, profile, seed).
+
+Layout of a training folder::
+
+    model.zip           the SB3 model (policy, optimisers, curiosity networks): the checkpoint
+    manifest.json       config, profile, seed, git commit, versions, wall time, env steps, gradient
+                        steps, episodes, status ("running" / "complete"), sha256 of model.zip
+    train_log.csv       one row per training episode (Figs. 5 and 7 of the paper)
+    replay_buffer.pkl   the replay buffer at the last checkpoint (for resuming; not committed)
+
+Writes are atomic (temporary file + rename), so an interruption leaves the previous checkpoint intact.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+MODEL_NAME = "model.zip"
+MANIFEST_NAME = "manifest.json"
+LOG_NAME = "train_log.csv"
+BUFFER_NAME = "replay_buffer.pkl"
+SCHEMA = 1
+
+
+class CheckpointError(ValueError):
+    """A checkpoint is missing, corrupt or belongs to another agent; the message says what to do."""
+
+
+def sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=str) + "\n")
+    os.replace(tmp, path)
+
+
+def read_manifest(directory: Path) -> dict | None:
+    """The manifest of a training folder, None when there is none; CheckpointError when unreadable."""
+    path = Path(directory) / MANIFEST_NAME
+    if not path.exists():
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as err:
+        raise CheckpointError(f"{path} is not valid JSON ({err}); restore it or train into a new --out") from None
+    if not isinstance(data, dict) or data.get("schema") != SCHEMA:
+        raise CheckpointError(f"{path} is not a ste-bench training manifest (schema {SCHEMA})")
+    return data
+
+
+def resolve_checkpoint(path: str | Path) -> Path:
+    """The training folder of ``path`` (the folder itself or its model.zip)."""
+    p = Path(path)
+    if p.is_file() and p.name == MODEL_NAME:
+        p = p.parent
+    if not p.exists():
+        raise CheckpointError(f"checkpoint {path} does not exist; train one with `ste-bench train`")
+    if not (p / MODEL_NAME).is_file():
+        raise CheckpointError(f"{p} has no {MODEL_NAME}; point --checkpoint at a training folder or its model.zip")
+    return p
+
+
+def verified_manifest(directory: Path, agent_name: str) -> dict:
+    """The manifest of a checkpoint folder after checking that it exists, belongs to ``agent_name``
+    and that model.zip is the file the manifest recorded (sha256)."""
+    manifest = read_manifest(directory)
+    if manifest is None:
+        raise CheckpointError(f"{directory} has no {MANIFEST_NAME}; it was not written by `ste-bench train`")
+    if manifest.get("agent") != agent_name:
+        raise CheckpointError(f"checkpoint {directory} was trained for agent {manifest.get('agent')!r}, "
+                              f"not {agent_name!r}; use --agent {manifest.get('agent')}")
+    recorded = manifest.get("model_sha256")
+    actual = sha256_file(Path(directory) / MODEL_NAME)
+    if recorded != actual:
+        raise CheckpointError(f"{directory}/{MODEL_NAME} does not match its manifest (sha256 {actual[:12]} != "
+                              f"{str(recorded)[:12]}): the file is corrupt or was replaced; restore or retrain it")
+    return manifest

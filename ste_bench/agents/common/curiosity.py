@@ -1,0 +1,84 @@
+"""The curiosity module of CIG-RL (paper Sec. IV-B, after Pathak et al. 2017), in belief space.
+
+Three networks (parameters xi_feat, xi_fwd, xi_inv of the paper):
+
+* feature extractor phi: belief part b_t of the state -> latent belief representation (``feature_dim``);
+* forward network: (phi(b_t), p_t, a_t) -> predicted phi(b_{t+1});
+* inverse network: (phi(b_t), phi(b_{t+1})) -> predicted a_t (tanh, actions live in [-1, 1]).
+
+Losses (Eq. 10-12): L_fwd = ||phi(b_{t+1}) - phi_hat(b_{t+1})||^2, L_inv = MSE(a_t, a_hat_t),
+L_c = (1 - eps) L_fwd + eps L_inv with eps = 0.8.  Auxiliary reward (Eq. 13): r_a = L_fwd per
+transition, the squared norm summed over the latent dimensions as the paper writes it (so the scale
+of r_a, and the meaning of eta, depend on ``feature_dim``, which the paper does not state; with 32
+dimensions r_a starts near 0.4 and eta r_a is then comparable to one step's extrinsic reward).  As in
+Pathak's reference, the forward loss also trains phi (no stop-gradient on the target);
+the inverse loss, weighted 0.8, keeps phi from collapsing to a constant.
+
+Observations follow the encoder layout ``[b_t (belief_dim), p_t (2)]`` (``encoders.py``).
+"""
+
+from __future__ import annotations
+
+import torch as th
+from torch import nn
+
+from .curiosity_config import CuriosityConfig
+
+
+def _mlp(n_in: int, hidden: int, n_out: int) -> nn.Sequential:
+    return nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, n_out))
+
+
+class CuriosityModule(nn.Module):
+    """Feature extractor + forward + inverse networks over ``[b_t, p_t]`` observations.
+
+    Args:
+        belief_dim: length of the belief part of an observation (the position's 2 values follow it).
+        action_dim: action length (1: the heading).
+        cfg: sizes.
+    """
+
+    def __init__(self, belief_dim: int, action_dim: int, cfg: CuriosityConfig):
+        super().__init__()
+        self.belief_dim = int(belief_dim)
+        self.features = _mlp(belief_dim, cfg.hidden, cfg.feature_dim)
+        self.forward_model = _mlp(cfg.feature_dim + 2 + action_dim, cfg.hidden, cfg.feature_dim)
+        self.inverse_model = nn.Sequential(_mlp(2 * cfg.feature_dim, cfg.hidden, action_dim), nn.Tanh())
+        self.feature_dim = cfg.feature_dim
+
+    def losses(self, obs: th.Tensor, action: th.Tensor, next_obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Per-transition losses, each (B,): L_fwd (= r_a, Eq. 10/13) and L_inv (Eq. 11).
+
+        obs, next_obs: (B, belief_dim + 2) float32; action: (B, action_dim) in [-1, 1].
+        """
+        b, p = obs[:, : self.belief_dim], obs[:, self.belief_dim : self.belief_dim + 2]
+        phi = self.features(b)
+        phi_next = self.features(next_obs[:, : self.belief_dim])
+        phi_hat = self.forward_model(th.cat([phi, p, action], dim=1))
+        fwd = ((phi_next - phi_hat) ** 2).sum(dim=1)
+        a_hat = self.inverse_model(th.cat([phi, phi_next], dim=1))
+        inv = ((a_hat - action) ** 2).mean(dim=1)
+        return fwd, inv
+
+    @th.no_grad()
+    def intrinsic_reward(self, obs: th.Tensor, action: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
+        """r_a = L_fwd of each transition under the current networks, (B, 1), no gradient."""
+        fwd, _ = self.losses(obs, action, next_obs)
+        return fwd.unsqueeze(1)
+
+
+class CuriosityTrainer:
+    """Owns the module's optimiser and one update step of L_c = (1 - eps) L_fwd + eps L_inv (Eq. 12)."""
+
+    def __init__(self, module: CuriosityModule, cfg: CuriosityConfig):
+        self.module, self.cfg = module, cfg
+        self.optimizer = th.optim.Adam(module.parameters(), lr=cfg.lr)
+
+    def update(self, obs: th.Tensor, action: th.Tensor, next_obs: th.Tensor) -> tuple[float, float]:
+        """One gradient step on a batch; returns the batch means of (L_fwd, L_inv) before the step."""
+        fwd, inv = self.module.losses(obs, action, next_obs)
+        loss = (1.0 - self.cfg.eps) * fwd.mean() + self.cfg.eps * inv.mean()
+        self.optimizer.zero_grad()
+        loss.backward()
+        self.optimizer.step()
+        return float(fwd.mean().detach()), float(inv.mean().detach())

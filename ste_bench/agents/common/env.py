@@ -1,0 +1,127 @@
+"""The gymnasium training environment: the shared simulator and particle filter, no second simulator.
+
+One episode is the runner's loop (``runner/episode.py``) seen from the agent: the same plume, sensor,
+filter, stop rule and area rule; only the rewards (``rewards.py``) and the observation encoder
+(``encoders.py``) are added.  Scenarios come from the TRAIN branch of the scenario tree
+(``sim.scenario.train_scenarios``), disjoint from every evaluation draw: episode k of training seed S
+is train scenario k of seed S, so a resumed training continues the same scenario stream.
+
+Action: one value a in [-1, 1]; heading = a * pi (paper Eq. 9 with a fixed step length).
+Observation: ``encoder.encode(belief, position)``, float32 in [0, 1]^dim.
+Termination: convergence of the filter (success when the estimate is within the training radius,
+3 m) or a move that would leave the area (the agent does not move; -5).  Truncation: the step limit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+
+from ...belief.particle_filter import ParticleFilter
+from ...envs import EnvSpec
+from ...runner.episode import make_task
+from ...sim.plume import concentration_at
+from ...sim.scenario import Scenario, train_scenarios
+from .encoders import BeliefEncoder, GMMBeliefEncoder
+from .rewards import RewardConfig, adaptive_weight, distance_term, information_term, normalised_trace, step_reward
+
+
+class STEEnv(gym.Env):
+    """Source term estimation as a gymnasium environment.
+
+    Args:
+        env: the env spec (use ``env.replace(n_particles=..., max_steps=...)`` for a cheaper one).
+        encoder: belief encoder (default: CIG-RL's GMM state).
+        reward: reward pieces (default: CIG-RL's Eq. 19-20).
+        seed: training seed S: selects the train-branch scenario stream.
+
+    ``info`` of each step: ``reason`` ("converged", "max_steps", "out_of_area" or ""), ``is_success``,
+    ``mi``, ``distance``, ``weight``, ``error_m`` (at the end), ``scenario_id``.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, env: EnvSpec, encoder: BeliefEncoder | None = None, reward: RewardConfig | None = None,
+                 seed: int = 0):
+        super().__init__()
+        self.spec_env = env
+        self.encoder = encoder or GMMBeliefEncoder()
+        self.reward_cfg = reward or RewardConfig()
+        self.train_seed = int(seed)
+        self.episode_index = 0  # next train scenario to draw; saved in checkpoints
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(self.encoder.dim,), dtype=np.float32)
+        self._scenario: Scenario | None = None
+
+    # ---- episode ------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start the next training scenario (or ``options["scenario"]``).  ``seed`` restarts the
+        scenario stream of that training seed from its first scenario (gymnasium's seeding rule)."""
+        super().reset(seed=seed)
+        if seed is not None:
+            self.train_seed, self.episode_index = int(seed), 0
+        if options and "scenario" in options:
+            scenario = options["scenario"]
+        else:
+            scenario = train_scenarios(self.spec_env, 1, seed=self.train_seed, start=self.episode_index)[0]
+            self.episode_index += 1
+        self._scenario = scenario
+        self.task = make_task(self.spec_env, scenario)
+        self._noise_rng, filter_rng, _ = scenario.episode_rngs()
+        self.pf = ParticleFilter(self.task.n_particles, self.task.area, self.task.q_prior, self.task.plume,
+                                 self.task.sensor, filter_rng)
+        self._k = self.task.plume.constants()
+        self.x, self.y = float(scenario.start_x), float(scenario.start_y)
+        self.steps = 0
+        self._sense()
+        self.encoder.reset(self.task)
+        self.belief = self.pf.view()
+        return self.encoder.encode(self.belief, (self.x, self.y)), {"scenario_id": scenario.scenario_id}
+
+    def _sense(self) -> None:
+        s = self._scenario
+        c = float(concentration_at(self.x, self.y, s.xs, s.ys, s.q, self._k))
+        self.pf.update((self.x, self.y), self.task.sensor.sample(c, self._noise_rng))
+
+    def _error(self) -> float:
+        est = self.belief.estimate
+        return math.hypot(est[0] - self._scenario.xs, est[1] - self._scenario.ys)
+
+    def step(self, action):
+        if self._scenario is None:
+            raise RuntimeError("call reset() before step()")
+        a = float(np.clip(np.asarray(action, dtype=np.float64).reshape(-1)[0], -1.0, 1.0))
+        heading = a * math.pi
+        cfg = self.reward_cfg
+        nx, ny = self.task.next_position((self.x, self.y), heading)
+        info = {"reason": "", "is_success": False, "mi": 0.0, "distance": 0.0, "weight": 1.0,
+                "scenario_id": self._scenario.scenario_id}
+        if not self.task.contains(nx, ny):
+            info.update(reason="out_of_area", error_m=self._error())
+            obs = self.encoder.encode(self.belief, (self.x, self.y))
+            return obs, cfg.out_of_area_penalty, True, False, info
+        # I(p_{t+1}) under the belief before the new reading (Eq. 16).
+        mi = information_term(self.belief, (nx, ny), self.task, cfg.mi_cells) if cfg.information else 0.0
+        self.x, self.y = nx, ny
+        self.steps += 1
+        self._sense()
+        self.belief = self.pf.view()
+        obs = self.encoder.encode(self.belief, (self.x, self.y))
+        weight = adaptive_weight(normalised_trace(self.belief), cfg.trace_floor)
+        dist = distance_term((self.x, self.y), self.belief.estimate, self.task, cfg.distance_units)
+        reward = step_reward(mi, dist, weight, cfg)
+        info.update(mi=mi, distance=dist, weight=weight)
+        terminated = truncated = False
+        if self.belief.convergence_stat(self.task.convergence_metric) < self.task.convergence_threshold:
+            terminated = True
+            err = self._error()
+            success = err <= self.spec_env.train_success_radius
+            info.update(reason="converged", is_success=success, error_m=err)
+            if success:
+                reward = cfg.success_bonus
+        elif self.steps >= self.task.max_steps:
+            truncated = True
+            info.update(reason="max_steps", error_m=self._error())
+        return obs, float(reward), terminated, truncated, info

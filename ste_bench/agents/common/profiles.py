@@ -1,0 +1,69 @@
+"""Named training budgets: ``smoke`` (seconds, tests), ``short`` (one CPU core, about 30 min),
+``paper`` (the paper's 80,000 episodes, Sec. V-A, for a cluster or GPU).
+
+A budget is fixed in environment steps (``total_steps``) or in episodes (``max_episodes``), never in
+wall time, so the same profile and seed give the same amount of training on any machine.  The
+SAC hyperparameters of Table II are the agent's config, not the profile's; a profile only scales what
+must shrink for a short run (buffer, warm-up, checkpoint interval) and says so.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+
+@dataclass(frozen=True)
+class TrainingProfile:
+    """A training budget.
+
+    Attributes:
+        name: profile name (written into every manifest and results folder name).
+        total_steps: env-step budget; training stops there (or at ``max_episodes``, whichever first).
+        max_episodes: episode budget, or 0 for none.
+        learning_starts: env steps of uniform-random actions before the first gradient step.
+        buffer_size: replay capacity (Table II: 1e6).
+        batch_size: minibatch (Table II: 256; smoke uses less to run in seconds).
+        checkpoint_every: env steps between checkpoints (what an interruption can lose at most).
+        log_every_episodes: episodes per row of the training log's rolling summaries.
+        n_particles: particles of the training filter (2000 = the paper; smoke uses fewer).
+        max_steps: episode step limit in training (300 = the paper; smoke uses fewer).
+    """
+
+    name: str
+    total_steps: int
+    max_episodes: int
+    learning_starts: int
+    buffer_size: int
+    batch_size: int
+    checkpoint_every: int
+    log_every_episodes: int
+    n_particles: int
+    max_steps: int
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+PROFILES: dict[str, TrainingProfile] = {
+    # Seconds: for tests only.  A few hundred steps of a small filter; proves the plumbing, not a policy.
+    "smoke": TrainingProfile("smoke", total_steps=400, max_episodes=0, learning_starts=100, buffer_size=5_000,
+                             batch_size=32, checkpoint_every=200, log_every_episodes=5, n_particles=300,
+                             max_steps=40),
+    # One CPU core for about 30 minutes (measured rates in README: ~90 env+gradient steps/s with the
+    # full 2000-particle filter): about 2% of the paper's budget.
+    "short": TrainingProfile("short", total_steps=150_000, max_episodes=0, learning_starts=5_000,
+                             buffer_size=1_000_000, batch_size=256, checkpoint_every=10_000,
+                             log_every_episodes=20, n_particles=2000, max_steps=300),
+    # The paper: 80,000 episodes (Sec. V-A); the step budget is only a safety net.
+    "paper": TrainingProfile("paper", total_steps=50_000_000, max_episodes=80_000, learning_starts=10_000,
+                             buffer_size=1_000_000, batch_size=256, checkpoint_every=100_000,
+                             log_every_episodes=100, n_particles=2000, max_steps=300),
+}
+
+
+def get_profile(name: str) -> TrainingProfile:
+    """The named profile; unknown names raise ValueError listing the known ones."""
+    try:
+        return PROFILES[name]
+    except KeyError:
+        raise ValueError(f"unknown training profile {name!r}: choose one of {', '.join(PROFILES)}") from None

@@ -1,0 +1,111 @@
+"""Reward pieces of CIG-RL (paper Sec. IV-C, Eq. 16-20), each a small pure function of the belief.
+
+The extrinsic reward of one step (Eq. 20):
+
+* +``success_bonus`` (10) when the filter converges with its estimate within the training success
+  radius (3 m),
+* ``out_of_area_penalty`` (-5) when the chosen move would leave the search area,
+* otherwise the active perception reward of Eq. 19:
+  ``r_step = I(p_{t+1}) - d_t / sqrt(max(tr Cov_n(theta), floor))`` with floor = (0.1)^2.
+
+Reconstruction choices (the paper leaves them open; recorded in the CIG-RL method card):
+
+* **When each term is evaluated.**  I(p_{t+1}) is the expected information gain of the chosen move
+  under the belief *before* the new reading (it is an expectation over that reading, Eq. 16).  The
+  distance and the variance are taken *after* the move and the filter update, d = |p_{t+1} - p_hat|
+  with the updated estimate, so that the penalty depends on the action just taken.
+* **Units of d.**  Eq. 19 normalises each dimension of theta "to address the unit inconsistency";
+  we take d in the same normalised coordinates (x / Lx, y / Ly), so d/sqrt(tr) is dimensionless.
+  ``distance_units="metres"`` gives the literal metres instead.
+
+Ablations (Table IV) switch pieces off: ``information=False`` drops I, ``distance=False`` drops the
+distance term, ``variance_adaptive=False`` replaces 1/sqrt(tr) by 1 (w/o particle-filter variance).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ...belief.information import mutual_information
+from ...belief.view import BeliefView
+from ...planner import Task
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Which pieces make up the extrinsic reward and their constants (Eq. 19-20).
+
+    Attributes:
+        information: include I(p_{t+1}) (nats).
+        distance: include the distance term.
+        variance_adaptive: weight the distance by 1/sqrt(max(tr Cov_n, trace_floor)) (Eq. 19); when
+            False the weight is 1 (the "w/o particle filter variance" ablation).
+        trace_floor: lower clip of the normalised trace, (0.1)^2 in the paper.
+        distance_units: "normalised" (x / Lx, y / Ly; default) or "metres".
+        success_bonus: reward on a successful convergence (+10).
+        out_of_area_penalty: reward for a move that would leave the area (-5).
+        mi_cells: reading cells of the MI grid (the core's default grid, as Infotaxis uses).
+    """
+
+    information: bool = True
+    distance: bool = True
+    variance_adaptive: bool = True
+    trace_floor: float = 0.01
+    distance_units: str = "normalised"
+    success_bonus: float = 10.0
+    out_of_area_penalty: float = -5.0
+    mi_cells: int = 50
+
+    def __post_init__(self) -> None:
+        if self.distance_units not in ("normalised", "metres"):
+            raise ValueError(f"distance_units={self.distance_units!r} must be 'normalised' or 'metres'")
+        if not self.trace_floor > 0:
+            raise ValueError(f"trace_floor={self.trace_floor} must be > 0 (the paper clips at 0.1^2)")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def information_term(belief: BeliefView, next_position, task: Task, n_cells: int = 50) -> float:
+    """I(p_{t+1}) of paper Eq. 16: mutual information (nats) between the source term and the reading
+    at ``next_position`` (2,), under ``belief`` (the belief before that reading).  Reuses the core's
+    ``mutual_information``, the function Infotaxis maximises."""
+    cand = np.asarray(next_position, dtype=np.float64).reshape(1, 2)
+    return float(mutual_information(belief, cand, task.plume, task.sensor, n_cells=n_cells)[0])
+
+
+def normalised_trace(belief: BeliefView) -> float:
+    """tr Cov(theta_t) of paper Eq. 18 with each dimension divided by its scale (area width, area
+    height, q prior width), dimensionless."""
+    c, s = belief.cov, belief.scales
+    return float(c[0, 0] / s[0] ** 2 + c[1, 1] / s[1] ** 2 + c[2, 2] / s[2] ** 2)
+
+
+def adaptive_weight(trace: float, floor: float = 0.01) -> float:
+    """1 / sqrt(max(trace, floor)): the variance-adaptive weight of the distance term (Eq. 19).
+
+    Small while the belief is uncertain (information dominates), up to 1/0.1 = 10 once it has
+    converged (approaching the estimate dominates)."""
+    return 1.0 / math.sqrt(max(float(trace), floor))
+
+
+def distance_term(position, estimate, task: Task, units: str = "normalised") -> float:
+    """d = |p - p_hat| (Eq. 17) between ``position`` and the estimate (both (2,), m), in normalised
+    coordinates (x / Lx, y / Ly) or in metres."""
+    dx = float(position[0]) - float(estimate[0])
+    dy = float(position[1]) - float(estimate[1])
+    if units == "metres":
+        return math.hypot(dx, dy)
+    x0, x1, y0, y1 = task.area
+    return math.hypot(dx / (x1 - x0), dy / (y1 - y0))
+
+
+def step_reward(mi: float, distance: float, weight: float, cfg: RewardConfig) -> float:
+    """r_step of Eq. 19 from its pieces, with the pieces the config switches off removed."""
+    r = mi if cfg.information else 0.0
+    if cfg.distance:
+        r -= (weight if cfg.variance_adaptive else 1.0) * distance
+    return r
