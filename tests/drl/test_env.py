@@ -55,11 +55,23 @@ def _env_at(x, y, **changes):
     return env
 
 
-def test_a_move_out_of_the_area_gets_minus_five_and_does_not_move():
+def test_a_move_out_of_the_area_gets_minus_five_and_the_agent_stays_and_senses_again():
     env = _env_at(1.0, 30.0)
+    n_readings = env.pf.readings.shape[0]
     obs, r, term, trunc, info = env.step(np.array([1.0], dtype=np.float32))  # heading pi: toward -x
+    assert (r, term, trunc, info["reason"], info["refused_move"]) == (-5.0, False, False, "", True)
+    assert (env.x, env.y) == (1.0, 30.0) and env.steps == 1
+    assert env.pf.readings.shape[0] == n_readings + 1, "a refused move still takes one reading"
+    np.testing.assert_allclose(obs[-2:], [1.0 / 60.0, 0.5], rtol=1e-6)
+
+
+def test_out_of_area_can_end_the_episode_as_the_evaluation_runner_does():
+    spec = SMALL.replace(start=(1.0, 30.0))
+    env = STEEnv(spec, reward=RewardConfig(out_of_area_ends_episode=True), seed=0)
+    env.reset()
+    obs, r, term, trunc, info = env.step(np.array([1.0], dtype=np.float32))
     assert (r, term, trunc, info["reason"]) == (-5.0, True, False, "out_of_area")
-    assert (env.x, env.y) == (1.0, 30.0)
+    assert (env.x, env.y) == (1.0, 30.0) and env.steps == 0
 
 
 def test_successful_convergence_gets_plus_ten_and_a_wrong_one_the_step_reward():

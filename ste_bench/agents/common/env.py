@@ -9,7 +9,9 @@ is train scenario k of seed S, so a resumed training continues the same scenario
 Action: one value a in [-1, 1]; heading = a * pi (paper Eq. 9 with a fixed step length).
 Observation: ``encoder.encode(belief, position)``, float32 in [0, 1]^dim.
 Termination: convergence of the filter (success when the estimate is within the training radius,
-3 m) or a move that would leave the area (the agent does not move; -5).  Truncation: the step limit.
+3 m; +10).  A move that would leave the area gets -5 and is refused: the agent stays and senses again
+(``RewardConfig.out_of_area_ends_episode`` makes it terminal instead, the evaluation runner's rule).
+Truncation: the step limit.
 """
 
 from __future__ import annotations
@@ -97,22 +99,28 @@ class STEEnv(gym.Env):
         cfg = self.reward_cfg
         nx, ny = self.task.next_position((self.x, self.y), heading)
         info = {"reason": "", "is_success": False, "mi": 0.0, "distance": 0.0, "weight": 1.0,
-                "scenario_id": self._scenario.scenario_id}
-        if not self.task.contains(nx, ny):
+                "refused_move": False, "scenario_id": self._scenario.scenario_id}
+        inside = self.task.contains(nx, ny)
+        if not inside and cfg.out_of_area_ends_episode:
             info.update(reason="out_of_area", error_m=self._error())
             obs = self.encoder.encode(self.belief, (self.x, self.y))
             return obs, cfg.out_of_area_penalty, True, False, info
-        # I(p_{t+1}) under the belief before the new reading (Eq. 16).
-        mi = information_term(self.belief, (nx, ny), self.task, cfg.mi_cells) if cfg.information else 0.0
-        self.x, self.y = nx, ny
+        if inside:
+            # I(p_{t+1}) under the belief before the new reading (Eq. 16).
+            mi = information_term(self.belief, (nx, ny), self.task, cfg.mi_cells) if cfg.information else 0.0
+            self.x, self.y = nx, ny
         self.steps += 1
-        self._sense()
+        self._sense()  # at the new position, or again where it stands when the move was refused
         self.belief = self.pf.view()
         obs = self.encoder.encode(self.belief, (self.x, self.y))
-        weight = adaptive_weight(normalised_trace(self.belief), cfg.trace_floor)
-        dist = distance_term((self.x, self.y), self.belief.estimate, self.task, cfg.distance_units)
-        reward = step_reward(mi, dist, weight, cfg)
-        info.update(mi=mi, distance=dist, weight=weight)
+        if inside:
+            weight = adaptive_weight(normalised_trace(self.belief), cfg.trace_floor)
+            dist = distance_term((self.x, self.y), self.belief.estimate, self.task, cfg.distance_units)
+            reward = step_reward(mi, dist, weight, cfg)
+            info.update(mi=mi, distance=dist, weight=weight)
+        else:
+            reward = cfg.out_of_area_penalty
+            info.update(refused_move=True)
         terminated = truncated = False
         if self.belief.convergence_stat(self.task.convergence_metric) < self.task.convergence_threshold:
             terminated = True

@@ -4,7 +4,8 @@ The extrinsic reward of one step (Eq. 20):
 
 * +``success_bonus`` (10) when the filter converges with its estimate within the training success
   radius (3 m),
-* ``out_of_area_penalty`` (-5) when the chosen move would leave the search area,
+* ``out_of_area_penalty`` (-5) when the chosen move would leave the search area (the move is refused:
+  the agent stays, senses again, and the episode goes on; see below),
 * otherwise the active perception reward of Eq. 19:
   ``r_step = I(p_{t+1}) - d_t / sqrt(max(tr Cov_n(theta), floor))`` with floor = (0.1)^2.
 
@@ -14,6 +15,13 @@ Reconstruction choices (the paper leaves them open; recorded in the CIG-RL metho
   under the belief *before* the new reading (it is an expectation over that reading, Eq. 16).  The
   distance and the variance are taken *after* the move and the filter update, d = |p_{t+1} - p_hat|
   with the updated estimate, so that the penalty depends on the action just taken.
+* **A move out of the area does not end a training episode.**  Sec. V-A lists only convergence and
+  the 300-step limit as the ends of a simulation, and Eq. 20 gives -5 for a move outside the boundary.
+  Ending the episode there (the evaluation runner's rule) makes leaving the area an escape from the
+  negative step rewards: our first training with that rule learned to leave within ~6 steps (SR 0 %
+  after 65k env steps on env1 and env2).  So by default the move is refused, the agent stays and
+  senses again at its position (one step of the budget), and the reward is -5.
+  ``out_of_area_ends_episode=True`` restores the terminating rule.
 * **Units of d.**  Eq. 19 normalises each dimension of theta "to address the unit inconsistency";
   we take d in the same normalised coordinates (x / Lx, y / Ly), so d/sqrt(tr) is dimensionless.
   ``distance_units="metres"`` gives the literal metres instead.
@@ -47,6 +55,8 @@ class RewardConfig:
         distance_units: "normalised" (x / Lx, y / Ly; default) or "metres".
         success_bonus: reward on a successful convergence (+10).
         out_of_area_penalty: reward for a move that would leave the area (-5).
+        out_of_area_ends_episode: end the training episode on such a move (False: refuse the move,
+            stay, sense again, go on; see the module docstring for why).
         mi_cells: reading cells of the MI grid (the core's default grid, as Infotaxis uses).
     """
 
@@ -57,6 +67,7 @@ class RewardConfig:
     distance_units: str = "normalised"
     success_bonus: float = 10.0
     out_of_area_penalty: float = -5.0
+    out_of_area_ends_episode: bool = False
     mi_cells: int = 50
 
     def __post_init__(self) -> None:
