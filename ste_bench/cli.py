@@ -214,6 +214,8 @@ def _cmd_train(args) -> int:
 
     if args.seed < 0:
         return _fail(f"--seed {args.seed} must be >= 0")
+    if args.threads < 1:
+        return _fail(f"--threads {args.threads} must be >= 1")
     try:
         from .agents.common.profiles import get_profile
         from .envs import load_env
@@ -223,11 +225,13 @@ def _cmd_train(args) -> int:
         cls = planner_class(args.agent)
         if not cls.needs_training:
             return _fail(f"planner {args.agent!r} is training-free; run it with `ste-bench run --agent {args.agent}`")
-        import torch
-
+        try:
+            import torch
+        except ModuleNotFoundError:
+            return _fail(f"{args.agent} needs the drl extra: `pip install -e .[drl]` (torch is not installed)")
         torch.set_num_threads(args.threads)
         planner = cls(variant=args.variant)
-        directory = planner.learn(env.name, profile.name, Path(args.out), seed=args.seed,
+        directory = planner.learn(args.env, profile.name, Path(args.out), seed=args.seed,
                                   progress=not args.no_progress)
     except ValueError as err:
         return _fail(str(err))

@@ -132,6 +132,10 @@ class CIGRL(LearnedPlanner):
         except Exception as err:  # SB3 raises many types for a damaged zip
             raise CheckpointError(f"{directory}/{MODEL_NAME} cannot be loaded ({type(err).__name__}: {err}); "
                                   "retrain it with `ste-bench train`") from None
+        # Parallelism is across episodes (one process per core), never inside one forward pass.
+        import torch
+
+        torch.set_num_threads(1)
         self.cfg = CIGRLConfig.from_dict(manifest["agent_config"])
         self.variant = manifest["variant"]
         self.manifest = manifest
@@ -206,7 +210,8 @@ class CIGRL(LearnedPlanner):
         )
 
     def learn(self, env_name: str, profile: str, out_dir: Path, seed: int = 0, progress: bool = True) -> Path:
-        """Train on ``env_name`` under the named profile; returns the training folder (resumes one)."""
+        """Train on ``env_name`` (a preset name, alias or .toml path) under the named profile; returns
+        the training folder (resumes an interrupted one)."""
         from ..envs import load_env
         from .common.profiles import get_profile
         from .common.training import train
