@@ -1,5 +1,6 @@
-"""Print a markdown table of the committed 1,000-scenario results of the training-free planners,
-beside the paper's Table III / VI numbers (labelled as the paper's).
+"""Print a markdown table of the committed 1,000-scenario results (training-free planners and the
+trained CIG-RL of the `short` profile), beside the paper's Table III / VI numbers (labelled as the
+paper's).  A results folder ``<planner>__<label>`` is listed under its planner name with the label.
 
 Usage: python scripts/results_table.py [results]
 """
@@ -13,7 +14,7 @@ from pathlib import Path
 from ste_bench.report.metrics import mean_travel_distance, paired_comparison, success_rate
 from ste_bench.runner.records import load_results
 
-PLANNERS = ("infotaxis", "entrotaxis")
+PLANNERS = ("infotaxis", "entrotaxis", "cig_rl__short")
 ENVS = ("env1", "env2", "real_a", "real_b")
 
 
@@ -29,11 +30,12 @@ def main(root: str) -> None:
             df = load_results(d)
             sr = success_rate(df["success"].to_numpy())
             m = mean_travel_distance(df["distance_m"].to_numpy(), df["success"].to_numpy())
+            key = planner.split("__")[0]
             if env.startswith("env"):
-                p = paper["table3"].get(env, {}).get(planner, {})
+                p = paper["table3"].get(env, {}).get(key, {})
                 p_sr, p_2 = p.get("sr", "-"), p.get("mtd", "-")
             else:
-                p = paper["table6"].get(planner, {}).get(env, {})
+                p = paper["table6"].get(key, {}).get(env, {})
                 p_sr, p_2 = p.get("sr", "-"), (f"SN {p['sn']} (real gym, 10 trials)" if p else "-")
             print(f"| {planner} | {env} | {len(df)} | {sr.format(scale=100, digits=1, unit='%')} "
                   f"| {m.format(digits=1)} | {df['steps'].mean():.1f} | {p_sr} | {p_2} |")
@@ -56,5 +58,7 @@ def paired(root: str, a: str = "infotaxis", b: str = "entrotaxis") -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else "results")
-    paired(sys.argv[1] if len(sys.argv) > 1 else "results")
+    root = sys.argv[1] if len(sys.argv) > 1 else "results"
+    main(root)
+    paired(root)
+    paired(root, "cig_rl__short", "infotaxis")
