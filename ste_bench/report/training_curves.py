@@ -65,6 +65,7 @@ def plot_training_curves(logs: dict[str, pd.DataFrame], out: str | Path, window:
                                 "auxiliary reward r_a (L_fwd)"), strict=True):
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("env steps")
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.tight_layout()

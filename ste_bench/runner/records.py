@@ -156,25 +156,39 @@ def run_record(n_requested: int, workers: int, threads: dict | None = None) -> d
 
 # ----------------------------------------------------------------------------- manifest
 
-def read_manifest(directory: Path) -> dict | None:
-    path = Path(directory) / MANIFEST_NAME
+def read_json_file(path: Path, error: type[Exception], fix: str) -> dict | None:
+    """A JSON object from ``path``; None when the file does not exist; ``error(message)`` naming
+    ``fix`` when it is unreadable or not an object.  Shared by results and training manifests."""
+    path = Path(path)
     if not path.exists():
         return None
     try:
         data = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as err:
-        raise ResultsError(f"{path} is not valid JSON ({err}); move it away or use --out NEW_DIR") from None
-    if not isinstance(data, dict) or "config" not in data:
-        raise ResultsError(f"{path} is not a ste-bench manifest; use --out NEW_DIR or delete {directory}")
+        raise error(f"{path} is not valid JSON ({err}); {fix}") from None
+    if not isinstance(data, dict):
+        raise error(f"{path} is not a JSON object; {fix}")
+    return data
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+    """Write atomically (temp file + rename) so a kill never leaves half a file."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=False, default=str) + "\n")
+    os.replace(tmp, path)
+
+
+def read_manifest(directory: Path) -> dict | None:
+    data = read_json_file(Path(directory) / MANIFEST_NAME, ResultsError, "move it away or use --out NEW_DIR")
+    if data is not None and "config" not in data:
+        raise ResultsError(f"{Path(directory) / MANIFEST_NAME} is not a ste-bench manifest; "
+                           f"use --out NEW_DIR or delete {directory}")
     return data
 
 
 def write_manifest(directory: Path, manifest: dict) -> None:
-    """Write atomically (temp file + rename) so a kill never leaves half a manifest."""
-    path = Path(directory) / MANIFEST_NAME
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(manifest, indent=2, sort_keys=False, default=str) + "\n")
-    os.replace(tmp, path)
+    write_json_atomic(Path(directory) / MANIFEST_NAME, manifest)
 
 
 # ----------------------------------------------------------------------------- rows

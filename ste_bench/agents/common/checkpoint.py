@@ -14,9 +14,9 @@ Writes are atomic (temporary file + rename), so an interruption leaves the previ
 from __future__ import annotations
 
 import hashlib
-import json
-import os
 from pathlib import Path
+
+from ...runner.records import read_json_file
 
 MODEL_NAME = "model.zip"
 MANIFEST_NAME = "manifest.json"
@@ -37,22 +37,11 @@ def sha256_file(path: Path) -> str:
     return h.hexdigest()
 
 
-def write_json_atomic(path: Path, data: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=str) + "\n")
-    os.replace(tmp, path)
-
-
 def read_manifest(directory: Path) -> dict | None:
     """The manifest of a training folder, None when there is none; CheckpointError when unreadable."""
     path = Path(directory) / MANIFEST_NAME
-    if not path.exists():
-        return None
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as err:
-        raise CheckpointError(f"{path} is not valid JSON ({err}); restore it or train into a new --out") from None
-    if not isinstance(data, dict) or data.get("schema") != SCHEMA:
+    data = read_json_file(path, CheckpointError, "restore it or train into a new --out")
+    if data is not None and data.get("schema") != SCHEMA:
         raise CheckpointError(f"{path} is not a ste-bench training manifest (schema {SCHEMA})")
     return data
 

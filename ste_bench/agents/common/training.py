@@ -28,12 +28,12 @@ from ...runner import records
 from .checkpoint import (
     BUFFER_NAME,
     LOG_NAME,
+    MANIFEST_NAME,
     MODEL_NAME,
     SCHEMA,
     CheckpointError,
     read_manifest,
     sha256_file,
-    write_json_atomic,
 )
 from .profiles import TrainingProfile
 
@@ -125,7 +125,7 @@ class _Run:
             scenario_stream={"seed": env.train_seed, "next_episode": self.episodes},
             model_sha256=sha256_file(self.dir / MODEL_NAME), updated=records.now_iso(),
         )
-        write_json_atomic(self.dir / "manifest.json", self.manifest)
+        records.write_json_atomic(self.dir / MANIFEST_NAME, self.manifest)
         self.last_checkpoint_step = int(model.num_timesteps)
 
     def close(self) -> None:
