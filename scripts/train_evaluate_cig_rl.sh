@@ -12,6 +12,7 @@ SEED=${SEED:-0}
 ENVS=${ENVS:-"env1 env2"}
 label=cig_rl; [ "$VARIANT" = default ] || label="cig_rl__$VARIANT"
 results_label=$PROFILE; [ "$VARIANT" = default ] || results_label="$VARIANT-$PROFILE"
+[ "$SEED" = 0 ] || results_label="$results_label-seed$SEED"
 mkdir -p results/train/logs
 for env in $ENVS; do
   OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 "$BIN/ste-bench" train --agent cig_rl --env "$env" --profile "$PROFILE" \

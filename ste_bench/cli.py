@@ -198,7 +198,8 @@ def _cmd_run(args) -> int:
 
 def _checkpoint_variant(agent: str, checkpoint: str) -> str:
     """Results label of a trained model: its profile, prefixed by its training variant unless default
-    (``short``, ``wo_curiosity-short``), so results always say which profile produced them."""
+    and followed by its seed unless 0 (``short``, ``wo_curiosity-short``, ``short-seed1``), so results
+    always say which profile produced them and two seeds never share a folder."""
     from .agents.common.checkpoint import read_manifest, resolve_checkpoint
 
     manifest = read_manifest(resolve_checkpoint(checkpoint))
@@ -206,7 +207,9 @@ def _checkpoint_variant(agent: str, checkpoint: str) -> str:
         raise ValueError(f"{checkpoint} has no manifest.json; it was not written by `ste-bench train`")
     profile = manifest.get("profile", {}).get("name", "unknown")
     trained = manifest.get("variant", "default")
-    return profile if trained == "default" else f"{trained}-{profile}"
+    label = profile if trained == "default" else f"{trained}-{profile}"
+    seed = manifest.get("seed", 0)
+    return label if seed == 0 else f"{label}-seed{seed}"
 
 
 def _cmd_train(args) -> int:
