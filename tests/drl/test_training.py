@@ -158,3 +158,34 @@ def test_actions_are_headings_in_radians(trained):
     assert all(-math.pi <= h <= math.pi for h in hs) and len(hs) >= 1
     assert np.isfinite(hs).all()
     del env1
+
+
+def test_evaluation_of_a_checkpoint_is_identical_for_one_and_two_workers(trained, tmp_path):
+    from ste_bench.runner import records
+    from ste_bench.runner.episode import TIMING_COLUMNS
+    from ste_bench.runner.evaluate import evaluate
+
+    env = load_env("env1").replace(n_particles=300, max_steps=12)
+    scenarios = frozen_eval_scenarios(env)[:4]
+    cfg = {"checkpoint": str(trained)}
+    one = evaluate("cig_rl", cfg, env, scenarios, workers=1, out_dir=tmp_path / "a", progress=False)
+    two = evaluate("cig_rl", cfg, env, scenarios, workers=2, out_dir=tmp_path / "b", progress=False)
+    a = records.load_results(one.run_dir).drop(columns=list(TIMING_COLUMNS))
+    b = records.load_results(two.run_dir).drop(columns=list(TIMING_COLUMNS))
+    assert a.equals(b)
+
+
+def test_training_env_is_deterministic_for_a_seed():
+    spec = load_env("env2").replace(n_particles=300, max_steps=20)
+    runs = []
+    for _ in range(2):
+        env = CIGRL().make_env(spec, seed=5)
+        obs, _ = env.reset()
+        trace = [obs.copy()]
+        for a in np.linspace(-1, 1, 12, dtype=np.float32):
+            obs, r, term, trunc, _ = env.step(np.array([a]))
+            trace.append(np.append(obs, r))
+            if term or trunc:
+                break
+        runs.append(np.concatenate(trace))
+    np.testing.assert_array_equal(runs[0], runs[1])
