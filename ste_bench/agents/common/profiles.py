@@ -49,8 +49,9 @@ PROFILES: dict[str, TrainingProfile] = {
     "smoke": TrainingProfile("smoke", total_steps=400, max_episodes=0, learning_starts=100, buffer_size=5_000,
                              batch_size=32, checkpoint_every=200, log_every_episodes=5, n_particles=300,
                              max_steps=40),
-    # One CPU core for about 30 minutes (measured rates in README: ~90 env+gradient steps/s with the
-    # full 2000-particle filter): about 2% of the paper's budget.
+    # One CPU core for about 30 minutes: measured 75 env steps/s (one gradient step each, the full
+    # 2000-particle filter, two trainings at once on the 2-core machine) = 33 min; ~710 episodes on
+    # env1, about 1% of the paper's 80,000.
     "short": TrainingProfile("short", total_steps=150_000, max_episodes=0, learning_starts=5_000,
                              buffer_size=1_000_000, batch_size=256, checkpoint_every=10_000,
                              log_every_episodes=20, n_particles=2000, max_steps=300),
