@@ -136,8 +136,12 @@ class CIGRL(LearnedPlanner):
         import torch
 
         torch.set_num_threads(1)
-        self.cfg = CIGRLConfig.from_dict(manifest["agent_config"])
-        self.variant = manifest["variant"]
+        try:
+            self.cfg = CIGRLConfig.from_dict(manifest["agent_config"])
+            self.variant = manifest["variant"]
+        except (KeyError, TypeError) as err:
+            raise CheckpointError(f"{directory}/manifest.json has no usable cig_rl config ({err}); it was written "
+                                  "by an incompatible ste-bench version: retrain it") from None
         self.manifest = manifest
         self.checkpoint = str(directory)
         self._actor = model.actor
