@@ -138,6 +138,11 @@ def test_corrupt_or_foreign_checkpoints_get_clear_errors(trained, tmp_path):
     (bad / ckpt.MANIFEST_NAME).write_text(json.dumps(m))
     with pytest.raises(ckpt.CheckpointError, match="pc_dqn"):
         CIGRL(checkpoint=str(bad))
+    good = json.loads((trained / ckpt.MANIFEST_NAME).read_text())
+    (bad / ckpt.MODEL_NAME).write_bytes((trained / ckpt.MODEL_NAME).read_bytes())
+    (bad / ckpt.MANIFEST_NAME).write_text(json.dumps({**good, "agent_config": {"from_the_future": 1}}))
+    with pytest.raises(ckpt.CheckpointError, match="incompatible"):
+        CIGRL(checkpoint=str(bad))
     (bad / ckpt.MANIFEST_NAME).write_text("{trunc")
     with pytest.raises(ckpt.CheckpointError, match="not valid JSON"):
         CIGRL(checkpoint=str(bad))
