@@ -194,3 +194,24 @@ def test_training_env_is_deterministic_for_a_seed():
                 break
         runs.append(np.concatenate(trace))
     np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_a_folder_is_bound_to_its_config_before_the_first_checkpoint(tmp_path):
+    planner = CIGRL()
+    make_env = planner.make_env
+
+    def failing_env(spec, seed):
+        env = make_env(spec, seed)
+
+        def step(action):
+            raise KeyboardInterrupt
+
+        env.step = step
+        return env
+
+    planner.make_env = failing_env
+    with pytest.raises(KeyboardInterrupt):
+        train(planner, load_env("env1"), SMOKE, seed=0, out_root=tmp_path, progress=False)
+    other = dataclasses.replace(SMOKE, batch_size=16)
+    with pytest.raises(ckpt.CheckpointError, match="different"):
+        train(CIGRL(), load_env("env1"), other, seed=0, out_root=tmp_path, progress=False)

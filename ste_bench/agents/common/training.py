@@ -181,6 +181,8 @@ def train(trainer, env: EnvSpec, profile: TrainingProfile, seed: int, out_root: 
                     "grad_steps": 0, "episodes": 0, "wall_time_s": 0.0, "resumes": 0}
         model = trainer.build_model(vec_env, profile, seed)
         _cut_log(directory / LOG_NAME, 0)
+        # Bind the folder to this config now, so a different one is refused even before the first checkpoint.
+        records.write_json_atomic(directory / MANIFEST_NAME, manifest)
     else:
         try:
             model = trainer.model_class.load(directory / MODEL_NAME, device="cpu")
