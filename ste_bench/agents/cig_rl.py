@@ -146,15 +146,16 @@ class CIGRL(LearnedPlanner):
         self.checkpoint = str(directory)
         self._actor = model.actor
         self._actor.set_training_mode(False)
-        expected = make_encoder(self.cfg.encoder, **self._encoder_kwargs()).dim
+        expected = self._make_encoder().dim
         if int(model.observation_space.shape[0]) != expected:
             raise CheckpointError(f"{directory}: the model expects {model.observation_space.shape[0]} inputs but "
                                   f"the {self.cfg.encoder!r} encoder makes {expected}; retrain the checkpoint")
 
-    def _encoder_kwargs(self) -> dict:
+    def _make_encoder(self):
+        """A fresh encoder of the config: the same one in training (``make_env``) and evaluation."""
         if self.cfg.encoder == "gmm":
-            return {"n_components": self.cfg.gmm_components, "n_iter": self.cfg.gmm_iters}
-        return {}
+            return make_encoder("gmm", n_components=self.cfg.gmm_components, n_iter=self.cfg.gmm_iters)
+        return make_encoder(self.cfg.encoder)
 
     def config(self) -> dict:
         out = {"agent_config": self.cfg.to_dict(), "variant": self.variant}
@@ -168,7 +169,7 @@ class CIGRL(LearnedPlanner):
         super().reset(task, rng)
         if self._actor is None:
             raise CheckpointError("cig_rl needs a trained model: pass --checkpoint PATH (see `ste-bench train`)")
-        self.encoder = make_encoder(self.cfg.encoder, **self._encoder_kwargs())
+        self.encoder = self._make_encoder()
         self.encoder.reset(task)
 
     def act(self, obs: Observation) -> float:
@@ -193,7 +194,7 @@ class CIGRL(LearnedPlanner):
     def make_env(self, env_spec, seed: int):
         from .common.env import STEEnv
 
-        return STEEnv(env_spec, make_encoder(self.cfg.encoder, **self._encoder_kwargs()), self.cfg.reward, seed)
+        return STEEnv(env_spec, self._make_encoder(), self.cfg.reward, seed)
 
     @property
     def model_class(self):

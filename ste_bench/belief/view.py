@@ -104,10 +104,16 @@ class BeliefView:
         return math.sqrt(max(c[0, 0] + c[1, 1], 0.0))
 
     @property
+    def normalised_trace(self) -> float:
+        """tr Cov(x/Lx, y/Ly, q/Q), dimensionless: each dimension of theta divided by its scale, the
+        trace of paper Eq. 18-19 (the CIG-RL reward's variance weight)."""
+        c, s = self.cov, self.scales
+        return float(c[0, 0] / s[0] ** 2 + c[1, 1] / s[1] ** 2 + c[2, 2] / s[2] ** 2)
+
+    @property
     def normalised_std(self) -> float:
         """sqrt(tr Cov(x/Lx, y/Ly, q/Q)), dimensionless: the other convergence metric."""
-        c, s = self.cov, self.scales
-        return math.sqrt(max(c[0, 0] / s[0] ** 2 + c[1, 1] / s[1] ** 2 + c[2, 2] / s[2] ** 2, 0.0))
+        return math.sqrt(max(self.normalised_trace, 0.0))
 
     def convergence_stat(self, metric: str) -> float:
         """The convergence statistic under ``metric`` ("position_std_m" or "normalised_std")."""

@@ -41,7 +41,7 @@ def rolling_curves(log: pd.DataFrame, window: int = 100) -> pd.DataFrame:
         "env_steps": log["env_steps"].to_numpy(),
         "success_rate": roll(log["success"].astype(float)).to_numpy(),
         "return_e": roll(log["return_e"].astype(float)).to_numpy(),
-        "r_a": log["r_a_mean"].astype(float).rolling(window, min_periods=1).mean().to_numpy(),
+        "r_a": roll(log["r_a_mean"].astype(float)).to_numpy(),
         "length": roll(log["length"].astype(float)).to_numpy(),
     })
 

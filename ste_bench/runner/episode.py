@@ -103,6 +103,17 @@ def make_task(env: EnvSpec, scenario: Scenario) -> Task:
     )
 
 
+def make_filter(task: Task, rng: np.random.Generator) -> ParticleFilter:
+    """The particle filter of an episode of ``task`` (its prior, plume and sensor), drawing from ``rng``."""
+    return ParticleFilter(task.n_particles, task.area, task.q_prior, task.plume, task.sensor, rng)
+
+
+def read_sensor(scenario: Scenario, k, sensor: SensorModel, rng: np.random.Generator, x: float, y: float) -> float:
+    """One noisy reading (Eq. 2) of the scenario's true plume at (x, y); ``k`` = ``plume.constants()``."""
+    c = float(concentration_at(x, y, scenario.xs, scenario.ys, scenario.q, k))
+    return sensor.sample(c, rng)
+
+
 def _readonly(a) -> np.ndarray:
     v = np.asarray(a, dtype=np.float64).view()
     v.flags.writeable = False
@@ -130,13 +141,12 @@ def _loop(planner: Planner, task: Task, scenario: Scenario, headings: list[float
           move_limit: int | None = None) -> dict:
     """Run the episode loop; returns the raw outcome (see ``run_episode`` for the row)."""
     noise_rng, filter_rng, planner_rng = scenario.episode_rngs()
-    pf = ParticleFilter(task.n_particles, task.area, task.q_prior, task.plume, task.sensor, filter_rng)
+    pf = make_filter(task, filter_rng)
     k = task.plume.constants()
     limit = task.max_steps if move_limit is None else min(move_limit, task.max_steps)
 
     def sense(x: float, y: float) -> tuple[float, bool]:
-        c = float(concentration_at(x, y, scenario.xs, scenario.ys, scenario.q, k))
-        z = task.sensor.sample(c, noise_rng)
+        z = read_sensor(scenario, k, task.sensor, noise_rng, x, y)
         return z, bool(pf.update((x, y), z))
 
     x, y = float(scenario.start_x), float(scenario.start_y)

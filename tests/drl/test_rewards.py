@@ -12,7 +12,6 @@ from ste_bench.agents.common.rewards import (
     adaptive_weight,
     distance_term,
     information_term,
-    normalised_trace,
     step_reward,
 )
 from ste_bench.belief.information import mutual_information
@@ -35,7 +34,7 @@ def belief(x, y, q, w=None):
 def test_normalised_trace_of_a_two_point_belief():
     # Two equal-weight particles 12 m apart in x and 1000 apart in q: var_x = 36, var_q = 250000.
     b = belief([24.0, 36.0], [30.0, 30.0], [1000.0, 2000.0])
-    assert normalised_trace(b) == pytest.approx(36 / 60**2 + 250000 / 5000**2, rel=1e-12)
+    assert b.normalised_trace == pytest.approx(36 / 60**2 + 250000 / 5000**2, rel=1e-12)
 
 
 def test_adaptive_weight_is_clipped_at_the_floor():
@@ -74,8 +73,8 @@ def test_step_reward_composes_the_switched_pieces():
 def test_uncertain_belief_weights_information_and_converged_belief_weights_distance():
     wide = belief(np.linspace(0, 60, 200), np.linspace(0, 60, 200)[::-1], np.linspace(0, 5000, 200))
     tight = belief(30 + np.linspace(-0.1, 0.1, 200), 30 + np.linspace(-0.1, 0.1, 200), np.full(200, 1500.0))
-    assert adaptive_weight(normalised_trace(wide)) < 3.0
-    assert adaptive_weight(normalised_trace(tight)) == pytest.approx(10.0)
+    assert adaptive_weight(wide.normalised_trace) < 3.0
+    assert adaptive_weight(tight.normalised_trace) == pytest.approx(10.0)
 
 
 def test_bad_reward_config_is_refused():

@@ -21,13 +21,11 @@ import math
 import gymnasium as gym
 import numpy as np
 
-from ...belief.particle_filter import ParticleFilter
 from ...envs import EnvSpec
-from ...runner.episode import make_task
-from ...sim.plume import concentration_at
+from ...runner.episode import make_filter, make_task, read_sensor
 from ...sim.scenario import Scenario, train_scenarios
 from .encoders import BeliefEncoder, GMMBeliefEncoder
-from .rewards import RewardConfig, adaptive_weight, distance_term, information_term, normalised_trace, step_reward
+from .rewards import RewardConfig, adaptive_weight, distance_term, information_term, step_reward
 
 
 class STEEnv(gym.Env):
@@ -72,8 +70,7 @@ class STEEnv(gym.Env):
         self._scenario = scenario
         self.task = make_task(self.spec_env, scenario)
         self._noise_rng, filter_rng, _ = scenario.episode_rngs()
-        self.pf = ParticleFilter(self.task.n_particles, self.task.area, self.task.q_prior, self.task.plume,
-                                 self.task.sensor, filter_rng)
+        self.pf = make_filter(self.task, filter_rng)
         self._k = self.task.plume.constants()
         self.x, self.y = float(scenario.start_x), float(scenario.start_y)
         self.steps = 0
@@ -83,9 +80,8 @@ class STEEnv(gym.Env):
         return self.encoder.encode(self.belief, (self.x, self.y)), {"scenario_id": scenario.scenario_id}
 
     def _sense(self) -> None:
-        s = self._scenario
-        c = float(concentration_at(self.x, self.y, s.xs, s.ys, s.q, self._k))
-        self.pf.update((self.x, self.y), self.task.sensor.sample(c, self._noise_rng))
+        z = read_sensor(self._scenario, self._k, self.task.sensor, self._noise_rng, self.x, self.y)
+        self.pf.update((self.x, self.y), z)
 
     def _error(self) -> float:
         est = self.belief.estimate
@@ -114,7 +110,7 @@ class STEEnv(gym.Env):
         self.belief = self.pf.view()
         obs = self.encoder.encode(self.belief, (self.x, self.y))
         if inside:
-            weight = adaptive_weight(normalised_trace(self.belief), cfg.trace_floor)
+            weight = adaptive_weight(self.belief.normalised_trace, cfg.trace_floor)
             dist = distance_term((self.x, self.y), self.belief.estimate, self.task, cfg.distance_units)
             reward = step_reward(mi, dist, weight, cfg)
             info.update(mi=mi, distance=dist, weight=weight)

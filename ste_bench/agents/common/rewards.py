@@ -88,15 +88,9 @@ def information_term(belief: BeliefView, next_position, task: Task, n_cells: int
     return float(mutual_information(belief, cand, task.plume, task.sensor, n_cells=n_cells)[0])
 
 
-def normalised_trace(belief: BeliefView) -> float:
-    """tr Cov(theta_t) of paper Eq. 18 with each dimension divided by its scale (area width, area
-    height, q prior width), dimensionless."""
-    c, s = belief.cov, belief.scales
-    return float(c[0, 0] / s[0] ** 2 + c[1, 1] / s[1] ** 2 + c[2, 2] / s[2] ** 2)
-
-
 def adaptive_weight(trace: float, floor: float = 0.01) -> float:
-    """1 / sqrt(max(trace, floor)): the variance-adaptive weight of the distance term (Eq. 19).
+    """1 / sqrt(max(trace, floor)): the variance-adaptive weight of the distance term (Eq. 19);
+    ``trace`` is ``BeliefView.normalised_trace``.
 
     Small while the belief is uncertain (information dominates), up to 1/0.1 = 10 once it has
     converged (approaching the estimate dominates)."""

@@ -42,8 +42,9 @@ LOG_COLUMNS = ("episode", "env_steps", "grad_steps", "wall_s", "scenario_id", "r
 
 
 def training_dir(out_root: str | Path, env_name: str, agent_name: str, variant: str, profile: str, seed: int) -> Path:
-    label = agent_name if variant == "default" else f"{agent_name}__{variant}"
-    return Path(out_root) / "train" / env_name / label / f"{profile}-seed{seed}"
+    """``OUT/train/<env>/<agent>[__<variant>]/<profile>-seed<S>``: the results-folder naming of
+    ``records.run_dir`` under ``OUT/train``."""
+    return records.run_dir(Path(out_root) / "train", env_name, agent_name, variant) / f"{profile}-seed{seed}"
 
 
 class _TrainingCallback(BaseCallback):
