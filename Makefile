@@ -7,7 +7,7 @@ DEMO_AGENT ?= infotaxis
 DEMO_ENV   ?= 2
 DEMO_EPISODES ?= 40
 
-.PHONY: install demo test bench lint clean-cache clean-scratch tables figures results
+.PHONY: install demo test test-slow bench lint clean-cache clean-scratch tables figures results
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -21,8 +21,14 @@ demo: $(STAMP)  ## a short evaluation on the frozen env2 scenarios (results unde
 	$(BIN)/ste-bench run --agent $(DEMO_AGENT) --env $(DEMO_ENV) --episodes $(DEMO_EPISODES) \
 		--workers 2 --out results/_scratch/demo
 
-test: $(STAMP)  ## the default test run (benchmarks excluded)
-	$(BIN)/python -m pytest
+# The tests start ~100 `python -m ste_bench.cli` subprocesses; with bytecode writing on (an empty
+# PYTHONDONTWRITEBYTECODE overrides a shell that sets it) each loads ste_bench's .pyc instead of compiling
+# its sources again (~0.2 s of CPU each), and pytest keeps its rewritten test modules between runs.
+test: $(STAMP)  ## the default test run: everything but the `slow` end-to-end tests and the benchmarks (< 2 min)
+	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest
+
+test-slow: $(STAMP)  ## the `slow` end-to-end tests the default run leaves out (CI runs both)
+	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest -m slow
 
 WORKERS ?= 2
 SPEC    ?= paper_tables/specs/paper.toml

@@ -69,10 +69,6 @@ from .envs.overrides import _SCENARIO_FIELDS, apply_env_overrides  # noqa: E402,
 
 def _cmd_run(args) -> int:
     from .envs import load_env
-    from .report.console import print_summary
-    from .runner.evaluate import evaluate
-    from .runner.records import load_results
-    from .sim.scenario import frozen_eval_scenarios, sample_scenarios
 
     if args.episodes < 1:
         raise ValueError(f"--episodes {args.episodes} must be >= 1")
@@ -82,6 +78,12 @@ def _cmd_run(args) -> int:
         raise ValueError(f"--seed {args.seed} must be >= 0")
     variant = args.variant
     env = apply_env_overrides(load_env(args.env), args.env_set, frozen=args.seed is None)
+    # The runner (Numba, pandas) only now: a bad env or option above is refused without loading it.
+    from .report.console import print_summary
+    from .runner.evaluate import evaluate
+    from .runner.records import load_results
+    from .sim.scenario import frozen_eval_scenarios, sample_scenarios
+
     config, label = _checkpoint_config(args, env, parse_config(args.config))
     if label is not None and variant == "default":
         variant = label
@@ -443,9 +445,7 @@ def main(argv: list[str] | None = None) -> int:
     written so far kept); 141 the reader of stdout went away.
     With ``--debug`` (or ``STE_BENCH_DEBUG=1``) every error also prints its traceback.
     """
-    from .registry import UserCodeError
-    from .runner.episode import PlannerError
-    from .runner.evaluate import Interrupted, Terminated, handle_sigterm
+    from .errors import Interrupted, PlannerError, Terminated, UserCodeError, handle_sigterm
 
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = _debug_wanted(argv)

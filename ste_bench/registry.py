@@ -26,6 +26,7 @@ import re
 import types
 import typing
 
+from .errors import UserCodeError
 from .names import check_name
 from .planner import Planner
 
@@ -33,14 +34,6 @@ _REGISTRY: dict[str, str] = {}
 _EXTRAS: dict[str, str] = {}  # name -> pip extra that the planner needs
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 _DEBUG_HINT = "rerun with --debug for the traceback"
-
-
-class UserCodeError(ValueError):
-    """Code outside ste-bench (a planner's module, ``__init__``, attributes) failed or broke a rule.
-
-    The message names the module, the class and the exception (``TypeName: message``); the original
-    exception is the ``__cause__``.  The runner raises it too for failures in a planner's methods.
-    """
 
 
 class PlannerConfigError(ValueError):

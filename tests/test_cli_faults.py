@@ -1,56 +1,26 @@
 """Faults against `ste-bench run` as a user meets them (issue 8): failing planners with any number of
-workers, two writers on one folder, kill -9 / SIGTERM, a read-only or full disk, unsafe variant names,
-a checkpoint from another env, `summary | head`, `compare` of large runs.  Each asserts the exit code,
-the one stderr line, and that the files already on disk are unchanged."""
+workers, two writers on one folder, kill -9 / SIGTERM.  Each asserts the exit code, the one stderr line,
+and that the files already on disk are unchanged.  Disks, names, pipes, checkpoints and `compare`:
+``test_cli_faults_disk.py``."""
 
 from __future__ import annotations
 
-import json
 import os
-import resource
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
 from ste_bench import load_env
 from ste_bench.runner import records
-from ste_bench.runner.episode import TIMING_COLUMNS
 from ste_bench.sim.scenario import frozen_eval_scenarios
 
-from .cli_harness import ROOT, run_cli, snapshot
+from .cli_faults_common import FAST, T, error_line, rows, run_fast
+from .cli_harness import ROOT, run_cli
 
-# env1's frozen scenarios with a small filter and short episodes: each episode takes milliseconds.
-FAST = ["--env", "1", "--env-set", "n_particles=150", "--env-set", "max_steps=12", "--no-progress"]
-T = "tests.planners_for_tests:"
 SCENARIOS = frozen_eval_scenarios(load_env("env1"))
-
-
-def _run(args, cwd, **kw):
-    return run_cli(["run", *args, *FAST], cwd, **kw)
-
-
-def _error_line(res) -> str:
-    assert "Traceback" not in res.err, res.err
-    lines = [ln for ln in res.err.strip().splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("ste-bench: error: "), res.err
-    return lines[0]
-
-
-def _rows(d: Path):
-    return records.load_results(d).drop(columns=list(TIMING_COLUMNS))
-
-
-@pytest.fixture(scope="module")
-def made(tmp_path_factory):
-    """A results root with 4 Circler rows, made once; tests copy or snapshot it."""
-    root = tmp_path_factory.mktemp("made")
-    res = _run(["--agent", T + "Circler", "--episodes", "4", "--out", "R"], root)
-    assert res.rc == 0, res.err
-    return root
 
 
 # ----------------------------------------------------------------------------- failing planners
@@ -59,10 +29,10 @@ def made(tmp_path_factory):
 def test_failing_planner_ends_the_run_keeps_earlier_rows_and_names_the_scenario(tmp_path, workers):
     bad = SCENARIOS[3]
     t0 = time.monotonic()
-    res = _run(["--agent", T + "FailsOnScenario", "--config", f"fail_start_x={bad.start_x!r}", "--episodes", "8",
+    res = run_fast(["--agent", T + "FailsOnScenario", "--config", f"fail_start_x={bad.start_x!r}", "--episodes", "8",
                 "--workers", workers, "--out", "R"], tmp_path, timeout=90)
     assert time.monotonic() - t0 < 60
-    line = _error_line(res)
+    line = error_line(res)
     assert res.rc == 1
     assert "FailsOnScenario" in line and "RuntimeError: planted failure" in line and "scenario 3" in line
     d = tmp_path / "R" / "env1" / "fails_on_scenario"
@@ -73,9 +43,9 @@ def test_failing_planner_ends_the_run_keeps_earlier_rows_and_names_the_scenario(
 @pytest.mark.parametrize("planner", ["RaisesInAct", "ReturnsNaNLater"])
 def test_planner_failing_in_the_warm_up_with_two_workers_never_hangs(tmp_path, planner):
     t0 = time.monotonic()
-    res = _run(["--agent", T + planner, "--episodes", "6", "--workers", "2", "--out", "R"], tmp_path, timeout=90)
+    res = run_fast(["--agent", T + planner, "--episodes", "6", "--workers", "2", "--out", "R"], tmp_path, timeout=90)
     assert time.monotonic() - t0 < 60
-    line = _error_line(res)
+    line = error_line(res)
     assert res.rc == 1 and "scenario 0" in line and planner in line
     # No worker outlives the run.
     out = subprocess.run(["pgrep", "-f", "multiprocessing.spawn"], capture_output=True, text=True)
@@ -83,7 +53,7 @@ def test_planner_failing_in_the_warm_up_with_two_workers_never_hangs(tmp_path, p
 
 
 def test_debug_shows_the_planner_traceback(tmp_path):
-    res = _run(["--agent", T + "RaisesInAct", "--episodes", "1", "--out", "R"], tmp_path,
+    res = run_fast(["--agent", T + "RaisesInAct", "--episodes", "1", "--out", "R"], tmp_path,
                env={"STE_BENCH_DEBUG": "1"})
     assert res.rc == 1 and "Traceback" in res.err and "boom in act" in res.err
     assert res.err.strip().splitlines()[-1].startswith("ste-bench: error: ")
@@ -98,7 +68,7 @@ def test_a_second_writer_is_refused_and_no_row_is_doubled(tmp_path):
     proc.send_signal(signal.SIGTERM)
     proc.communicate(timeout=60)
     assert still_running, "the first run ended before the second started; the test proves nothing"
-    line = _error_line(second)
+    line = error_line(second)
     assert second.rc == 2 and "another ste-bench run is writing" in line
     ids = records.load_results(d)["scenario_id"].tolist()
     assert ids == list(range(len(ids))) and len(ids) >= 3  # every row once, in order
@@ -136,7 +106,7 @@ def test_kill_9_is_recorded_as_interrupted_and_the_rerun_completes_the_same_rows
     from ste_bench.cli import main
 
     assert main([*args[:-len(FAST) - 2], "--out", str(tmp_path / "CLEAN"), *FAST]) == 0
-    assert _rows(d).equals(_rows(tmp_path / "CLEAN" / "env1" / "slow_circler"))
+    assert rows(d).equals(rows(tmp_path / "CLEAN" / "env1" / "slow_circler"))
 
 
 @pytest.mark.parametrize("workers", ["1", "2"])
@@ -149,148 +119,3 @@ def test_sigterm_says_how_many_rows_were_kept(tmp_path, workers):
     n = len(records.load_results(d))
     assert f"{n} in all" in err
     assert records.read_manifest(d)["runs"][-1]["status"] == "terminated"
-
-
-# ----------------------------------------------------------------------------- read-only and full disks
-
-def _run_on_read_only(root: Path, args: list[str]) -> subprocess.CompletedProcess:
-    """The CLI in ``root`` with ``root`` read-only.  Root ignores file modes, so as root the folder is
-    bind-mounted read-only in a private mount namespace (``unshare -m``); otherwise chmod does it."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    cmd = [sys.executable, "-m", "ste_bench.cli", *args]
-    if os.geteuid() != 0:
-        for p in [root, *root.rglob("*")]:
-            p.chmod(0o555 if p.is_dir() else 0o444)
-        try:
-            return subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=120, env=env)
-        finally:
-            for p in [root, *root.rglob("*")]:
-                p.chmod(0o755 if p.is_dir() else 0o644)
-    script = 'mount --bind "$0" "$0" && mount -o remount,bind,ro "$0" && cd "$0" && exec "$@"'
-    probe = subprocess.run(["unshare", "-m", "sh", "-c", script, str(root), "true"], capture_output=True)
-    if probe.returncode != 0:
-        pytest.skip("running as root without mount namespaces: cannot make a folder read-only for root")
-    return subprocess.run(["unshare", "-m", "sh", "-c", script, str(root), *cmd], capture_output=True, text=True,
-                          timeout=120, env=env)
-
-
-def test_read_only_results_one_line_and_nothing_changed(made, tmp_path):
-    import shutil
-
-    root = tmp_path / "ro"
-    shutil.copytree(made / "R", root / "R")
-    before = snapshot(root)
-    # Nothing new to run: answered from the rows, nothing written, exit 0.
-    same = _run_on_read_only(root, ["run", "--agent", T + "Circler", "--episodes", "4", "--out", "R", *FAST])
-    assert same.returncode == 0, same.stderr
-    more = _run_on_read_only(root, ["run", "--agent", T + "Circler", "--episodes", "6", "--out", "R", *FAST])
-    fresh = _run_on_read_only(root, ["run", "--agent", T + "GoWest", "--episodes", "2", "--out", "R", *FAST])
-    for res in (more, fresh):
-        assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
-        lines = res.stderr.strip().splitlines()
-        assert len(lines) == 1 and "cannot read or write" in lines[0], res.stderr
-        assert "Read-only file system" in lines[0] or "Permission denied" in lines[0]
-    assert snapshot(root) == before
-
-
-def _fsize_limit(n: int):
-    def pre():
-        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # get EFBIG instead of being killed
-        resource.setrlimit(resource.RLIMIT_FSIZE, (n, n))
-    return pre
-
-
-def test_full_disk_one_line_no_temporary_file_and_nothing_changed(made, tmp_path):
-    import shutil
-
-    shutil.copytree(made / "R", tmp_path / "R")
-    d = tmp_path / "R" / "env1" / "circler"
-    before = snapshot(tmp_path / "R")
-    limit = (d / records.MANIFEST_NAME).stat().st_size + 16  # the manifest with one more run does not fit
-    p = subprocess.run([sys.executable, "-m", "ste_bench.cli", "run", "--agent", T + "Circler", "--episodes", "6",
-                        "--out", "R", *FAST], cwd=tmp_path, capture_output=True, text=True, timeout=120,
-                       env={**os.environ, "PYTHONPATH": str(ROOT)}, preexec_fn=_fsize_limit(limit))
-    assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and "manifest.json" in lines[0] and "File too large" in lines[0]
-    assert snapshot(tmp_path / "R") == before
-    assert not list((tmp_path / "R").rglob("*.tmp"))
-
-
-# ----------------------------------------------------------------------------- names, pipes, checkpoints
-
-@pytest.mark.parametrize("variant", ["../../escape", "", "a/b", ".hidden", "x y"])
-def test_unsafe_variant_is_refused_and_nothing_is_written(tmp_path, variant):
-    res = _run(["--agent", T + "GoWest", "--episodes", "1", "--variant", variant, "--out", "R"], tmp_path)
-    line = _error_line(res)
-    assert res.rc == 2 and "variant" in line and "safe name" in line
-    assert not any(tmp_path.iterdir())
-
-
-def test_summary_into_a_closed_pipe_is_quiet(made):
-    proc = subprocess.Popen([sys.executable, "-m", "ste_bench.cli", "summary", "R"], cwd=made,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            env={**os.environ, "PYTHONPATH": str(ROOT)})
-    proc.stdout.close()  # the reader is gone before the first line (like `| head -0`)
-    err = proc.stderr.read().decode()
-    proc.wait(timeout=60)
-    assert proc.returncode == 141 and err == "", err
-
-
-def _fake_checkpoint(path: Path, env_name: str) -> Path:
-    path.mkdir(parents=True)
-    (path / "model.zip").write_bytes(b"not a model")
-    (path / "manifest.json").write_text(json.dumps({"schema": 1, "agent": "cig_rl", "variant": "default",
-                                                    "seed": 0, "profile": {"name": "smoke"},
-                                                    "env": {"name": env_name}}))
-    return path
-
-
-def test_checkpoint_from_another_env_is_refused_unless_allowed(tmp_path):
-    ckpt = _fake_checkpoint(tmp_path / "ckpt", "env2")
-    res = _run(["--agent", "cig_rl", "--checkpoint", str(ckpt), "--episodes", "1", "--out", "R"], tmp_path)
-    line = _error_line(res)
-    assert res.rc == 2 and "trained on env2, not env1" in line and "--allow-other-env" in line
-    assert not (tmp_path / "R").exists()
-
-
-def test_allowed_other_env_checkpoint_names_the_training_env(tmp_path):
-    pytest.importorskip("torch", reason="the drl extra is not installed")
-    ckpt = ROOT / "results" / "train" / "env2" / "cig_rl" / "short-seed0"
-    if not (ckpt / "model.zip").exists():
-        pytest.skip("the committed env2 checkpoint is not in this checkout")
-    res = _run(["--agent", "cig_rl", "--checkpoint", str(ckpt), "--allow-other-env", "--episodes", "1", "--out", "R"],
-               tmp_path)
-    assert res.rc == 0, res.err
-    assert (tmp_path / "R" / "env1" / "cig_rl__short-trained_env2" / records.CSV_NAME).exists()
-
-
-def test_compare_of_two_large_runs_gives_a_finite_exact_p(tmp_path):
-    """2,000 paired episodes with 1,100 discordant pairs: 2**1100 overflowed the old McNemar code."""
-    from ste_bench.runner.rows import format_row
-
-    env = load_env("env1")
-
-    def write(name, success):
-        d = tmp_path / name
-        d.mkdir()
-        (d / records.MANIFEST_NAME).write_text(json.dumps({"config": {"scenarios": {"kind": "frozen"}}, "runs": []}))
-        lines = [records.HEADER_LINE]
-        for i, ok in enumerate(success):
-            lines.append(format_row({
-                "planner": name, "env": "env1", "env_version": env.version, "variant": "default", "scenario_id": i,
-                "episode_seed": i, "success": ok, "converged": ok, "error_m": 0.5, "est_x": 0.0, "est_y": 0.0,
-                "steps": 10, "distance_m": 20.0, "reason": "converged" if ok else "max_steps", "final_stat": 0.05,
-                "n_resamples": 1, "n_decisions": 10, "decision_time_mean_s": 1e-3, "decision_time_p95_s": 1e-3,
-                "decision_time_max_s": 1e-3, "wall_time_s": 0.01}))
-        (d / records.CSV_NAME).write_text("".join(lines))
-
-    write("a", [i < 1500 for i in range(2000)])              # A solves 0..1499
-    write("c", [i >= 1100 for i in range(2000)])             # C solves 1100..1999: 1,100 + 500 discordant
-    res = run_cli(["compare", "a", "c"], tmp_path)
-    assert res.rc == 0, res.err
-    assert "solved by A only / B only: 1100 / 500" in res.out and "McNemar p = " in res.out
-    p = float(res.out.split("McNemar p = ")[1].split(")")[0])
-    from scipy.stats import binomtest
-
-    assert p == pytest.approx(binomtest(500, 1600, 0.5).pvalue, rel=1e-2)

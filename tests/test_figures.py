@@ -96,6 +96,7 @@ def test_training_figures_on_a_tiny_fixture(tiny_results, tmp_path):
     assert not (out / F.INDEX_NAME).exists()  # the index is written only with every figure
 
 
+@pytest.mark.slow
 def test_figures_are_byte_identical_when_regenerated(tiny_results, tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     F.make_figures(tiny_results, a, only=["fig5"])
@@ -115,6 +116,7 @@ def test_reading_map_is_the_plume_plus_the_sensor_noise():
     np.testing.assert_array_equal(F.reading_map(0.4, 0.25, cell=2.0)[2], z)  # fixed seed
 
 
+@pytest.mark.slow
 def test_every_figure_and_the_index(tiny_results, tmp_path, monkeypatch):
     """All five figures from a results folder with no checkpoint: the episode figures say what is missing."""
     monkeypatch.setattr(F, "FIG1B_PLANNERS", FAST_FIG1B)
@@ -132,6 +134,7 @@ def test_every_figure_and_the_index(tiny_results, tmp_path, monkeypatch):
     assert "Head-to-estimate:" in index and len(lines) == 5
 
 
+@pytest.mark.slow
 def test_fig1b_draws_a_learned_planner_once_its_checkpoint_exists(tiny_results, tmp_path, tmp_path_factory,
                                                                   monkeypatch):
     pytest.importorskip("torch")

@@ -11,6 +11,9 @@ initialising without trouble, so only the named module counts.
 from __future__ import annotations
 
 import ast
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import ste_bench
@@ -109,9 +112,25 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
 
 def test_the_graph_sees_the_package():
     graph = import_graph()
-    assert "ste_bench.planner" in graph["ste_bench"]
+    assert "ste_bench.envs" in graph["ste_bench"]
+    assert "ste_bench.planner" in graph["ste_bench.registry"]
     assert "ste_bench.runner.episode" in graph["ste_bench.checker"]
     assert len(graph) > 30
+
+
+def test_the_package_serves_the_planner_interface_lazily():
+    """``import ste_bench`` loads neither Numba nor the planner interface until a name of it is used
+    (``ste_bench/__init__.py``: a refused CLI command stays fast); every public name still resolves."""
+    code = ("import sys, ste_bench\n"
+            "assert 'numba' not in sys.modules and 'ste_bench.planner' not in sys.modules\n"
+            "from ste_bench import STOP, Planner, check_planner, make_planner, register, registered\n"
+            "assert 'numba' in sys.modules and set(ste_bench.__all__) <= set(dir(ste_bench))\n"
+            "assert all(getattr(ste_bench, n) is not None for n in ste_bench.__all__)\n"
+            "try:\n    ste_bench.no_such_name\nexcept AttributeError as err:\n    assert 'no_such_name' in str(err)\n"
+            "else:\n    raise SystemExit('no AttributeError')\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env={**os.environ, "PYTHONPATH": str(ROOT.parent)})
+    assert res.returncode == 0, res.stderr
 
 
 def test_find_cycle_names_the_cycle():

@@ -16,6 +16,7 @@ import textwrap
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -61,6 +62,7 @@ def _score_in_subprocess(script: Path, out: Path, cache_dir: Path) -> dict:
         return {k: data[k] for k in data.files}
 
 
+@pytest.mark.slow
 def test_cold_warm_and_in_process_kernels_give_the_same_bits(tmp_path):
     script = tmp_path / "score_beliefs.py"
     script.write_text(SCORE_BELIEFS)

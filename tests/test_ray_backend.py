@@ -45,6 +45,7 @@ def _local(tmp_path, spec, config, scenarios=SCENARIOS):
     return evaluate(spec, config, ENV, scenarios, workers=1, out_dir=tmp_path / "local", progress=False)
 
 
+@pytest.mark.slow
 def test_ray_rows_equal_the_local_pools_row_for_row(ray_backend, tmp_path):
     local = _local(tmp_path, T + "Circler", {})
     res = evaluate(T + "Circler", {}, ENV, SCENARIOS, workers=2, out_dir=tmp_path / "ray", progress=False,
@@ -59,6 +60,7 @@ def test_ray_rows_equal_the_local_pools_row_for_row(ray_backend, tmp_path):
     assert again.n_new == 0
 
 
+@pytest.mark.slow
 def test_a_killed_worker_is_retried_and_no_row_is_lost_or_doubled(ray_backend, tmp_path):
     marker = tmp_path / "killed.marker"
     victim = SCENARIOS[5]  # not the first (its warm-up runs before the episodes)
@@ -74,6 +76,7 @@ def test_a_killed_worker_is_retried_and_no_row_is_lost_or_doubled(ray_backend, t
     assert _rows(local.run_dir).equals(rows)
 
 
+@pytest.mark.slow
 def test_a_deterministic_failure_fails_once_naming_the_scenario(ray_backend, tmp_path):
     log = tmp_path / "attempts.log"
     bad = SCENARIOS[3]
@@ -88,6 +91,7 @@ def test_a_deterministic_failure_fails_once_naming_the_scenario(ray_backend, tmp
     assert kept == [s.scenario_id for s in SCENARIOS[: len(kept)]] and bad.scenario_id not in kept
 
 
+@pytest.mark.slow
 def test_run_with_backend_ray_through_the_cli(ray_backend, tmp_path, monkeypatch, capsys):
     from ste_bench.cli import main
 
@@ -101,6 +105,7 @@ def test_run_with_backend_ray_through_the_cli(ray_backend, tmp_path, monkeypatch
     assert ray.is_initialized()  # the CLI used the Ray it found and left it running
 
 
+@pytest.mark.slow
 def test_sweep_on_ray_runs_the_cells_and_a_failing_cell_fails_once(ray_backend, tmp_path, monkeypatch):
     import textwrap
 
@@ -138,6 +143,7 @@ def test_sweep_on_ray_runs_the_cells_and_a_failing_cell_fails_once(ray_backend, 
     assert len(records.load_results(tmp_path / "R/env1/head_to_estimate")) == 6
 
 
+@pytest.mark.slow
 def test_run_each_returns_each_result_or_its_exception(ray_backend):
     import operator
 

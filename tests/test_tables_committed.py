@@ -17,6 +17,7 @@ RESULTS = REPO / "results"
 TABLES = REPO / "paper_tables"
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not RESULTS.is_dir(), reason="no results/ folder in this checkout")
 def test_committed_tables_are_what_make_tables_gives(tmp_path):
     T.make_tables(RESULTS, tmp_path, TABLES / "paper_numbers.toml")

@@ -4,9 +4,11 @@ Definitions (Sec. V-B of the CIG-RL paper; the metrics section of docs/design.md
 
 * SR, success rate = k / n over n episodes with k successes.  Interval: Wilson score,
       centre = (p + z^2/(2n)) / (1 + z^2/n),  half = z sqrt(p(1-p)/n + z^2/(4n^2)) / (1 + z^2/n),
-  with p = k/n and z = Phi^-1(1 - alpha/2) (1.959964 for 95%), computed by
-  ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``.  It stays inside [0, 1] and is
-  sensible at p = 0 or 1, where the normal (Wald) interval collapses.
+  with p = k/n and z = Phi^-1(1 - alpha/2) (1.959964 for 95%; ``statistics.NormalDist``), the formula of
+  ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")`` (tests/test_metrics.py compares the
+  two).  Written out rather than called because every `ste-bench run` prints an SR interval and
+  importing scipy.stats costs ~0.5 s of CPU per process.  It stays inside [0, 1] and is sensible at
+  p = 0 or 1, where the normal (Wald) interval collapses.
 * MTD, mean travel distance = mean of ``distance_m`` over the successful episodes only.  Interval:
   percentile bootstrap of the mean (``n_boot`` resamples from a seeded generator, so repeatable).
 * Decision time per step = sum_i(mean_i * n_i) / sum_i(n_i) over episodes i with n_i decisions (every
@@ -31,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from statistics import NormalDist
 
 import numpy as np
 
@@ -71,12 +74,14 @@ def wilson_interval(k: int, n: int, conf: float = 0.95) -> tuple[float, float]:
         return _NAN, _NAN
     if not 0 <= k <= n:
         raise ValueError(f"k={k} must lie in [0, n={n}]")
-    from scipy.stats import binomtest  # here, not at the top: scipy.stats costs ~0.5 s to import
-
-    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=conf, method="wilson")
+    z = NormalDist().inv_cdf(0.5 + 0.5 * conf)
+    p = k / n
+    t = 1.0 + z * z / n
+    centre = (p + z * z / (2.0 * n)) / t
+    half = z / t * math.sqrt(p * (1.0 - p) / n + (z / (2.0 * n)) ** 2)
     # At k = 0 (k = n) the bound is exactly 0 (1); say so rather than leave a rounding residue.
-    lo = 0.0 if k == 0 else max(0.0, float(ci.low))
-    hi = 1.0 if k == n else min(1.0, float(ci.high))
+    lo = 0.0 if k == 0 else max(0.0, centre - half)
+    hi = 1.0 if k == n else min(1.0, centre + half)
     return lo, hi
 
 

@@ -45,6 +45,7 @@ from .._arrays import readonly_view
 from ..belief.particle_filter import ParticleFilter
 from ..belief.view import BeliefView
 from ..envs import EnvSpec
+from ..errors import PlannerError  # noqa: F401 (raised here; importable from here as before)
 from ..planner import STOP, Observation, Planner, Stop, Task
 from ..sim.plume import concentration_at
 from ..sim.scenario import Scenario
@@ -88,12 +89,6 @@ REASONS: tuple[str, ...] = ("converged", "max_steps", "stopped", "out_of_area")
 DECLARED_REASONS: tuple[str, ...] = ("converged", "stopped")
 #: ``observer(step, (x, y), reading, belief)``: called once per step of ``_loop`` (see there).
 Observer = Callable[[int, tuple[float, float], float, BeliefView], None]
-
-
-class PlannerError(ValueError):
-    """A planner failed during an episode: ``act``/``reset`` raised, or ``act`` returned something that is
-    not a finite heading.  The message names the planner's class and module, the exception and the
-    scenario; the original exception is chained (``__cause__``) for ``--debug``."""
 
 
 def _who(planner: Planner) -> str:

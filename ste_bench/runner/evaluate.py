@@ -26,50 +26,18 @@ time by the caller (``register(...)`` in a script) is not known in a fresh spawn
 
 from __future__ import annotations
 
-import signal
 import sys
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..envs import EnvSpec
+from ..errors import Interrupted, Terminated, handle_sigterm  # noqa: F401 (importable from here as before)
 from ..names import check_name
 from ..registry import make_planner
 from ..sim.scenario import Scenario
 from . import records
 from .backends import EpisodeFailed, EpisodeJob, LocalPool, chunks_of, make_backend  # noqa: F401 (EpisodeFailed: re-exported)
 from .episode import run_episode, warm_up
-
-
-class Interrupted(Exception):
-    """Ctrl-C or SIGTERM during ``evaluate``: the rows written so far are kept."""
-
-    def __init__(self, run_dir: Path, n_new: int, n_total: int, how: str = "interrupted"):
-        super().__init__(f"{how}: {n_new} new rows kept in {run_dir} ({n_total} in all); "
-                         "rerun the same command to resume")
-        self.run_dir, self.n_new, self.n_total, self.how = run_dir, n_new, n_total, how
-
-
-class Terminated(KeyboardInterrupt):
-    """Raised by the SIGTERM handler (``handle_sigterm``) so a terminated run ends like a Ctrl-C."""
-
-
-@contextmanager
-def handle_sigterm():
-    """While inside, SIGTERM raises ``Terminated`` in the main thread (like Ctrl-C raises
-    KeyboardInterrupt), so the rows written so far are counted and the manifest says so."""
-    def _raise(signum, frame):
-        raise Terminated()
-
-    try:
-        previous = signal.signal(signal.SIGTERM, _raise)
-    except ValueError:  # not the main thread: leave signals alone
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 @dataclass(frozen=True)

@@ -90,6 +90,7 @@ def test_stochastic_is_reproducible_per_seed_and_differs_from_deterministic(trai
     assert th.equal(after, th.rand(1))
 
 
+@pytest.mark.slow
 def test_stochastic_feasible_rows_are_identical_for_one_and_two_workers(trained, tmp_path):
     from ste_bench.runner import records
     from ste_bench.runner.evaluate import evaluate

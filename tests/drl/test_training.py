@@ -148,6 +148,7 @@ def test_actions_are_headings_in_radians(trained):
     del env1
 
 
+@pytest.mark.slow
 def test_evaluation_of_a_checkpoint_is_identical_for_one_and_two_workers(trained, tmp_path):
     from ste_bench.runner import records
     from ste_bench.runner.episode import TIMING_COLUMNS
