@@ -11,18 +11,21 @@ import sys
 import tomllib
 from pathlib import Path
 
-from ste_bench.report.metrics import mean_travel_distance, paired_comparison, success_rate
+from ste_bench.report.metrics import decision_time, mean_travel_distance, paired_comparison, success_rate
 from ste_bench.runner.records import load_results
 
 PLANNERS = ("infotaxis", "entrotaxis", "random_heading", "head_to_estimate", "cig_rl__short", "cig_rl__short-seed1",
-            "cig_rl__wo_curiosity-short", "pc_dqn__short", "agdc__short", "agdc__short-seed1")
+            "cig_rl__wo_curiosity-short", "pc_dqn__short", "agdc__short", "agdc__short-seed1", "aid_rl__short",
+            "aid_rl__short-seed1", "gmm_ig_rl__short", "gmm_ig_rl__short-seed1", "mvg_rddpg__short",
+            "mvg_rddpg__short-trained_env1")
 ENVS = ("env1", "env2", "real_a", "real_b")
 
 
 def main(root: str) -> None:
     paper = tomllib.loads(Path("paper_tables/paper_numbers.toml").read_text())
-    print("| planner | env | n | SR (ours, 95% CI) | MTD m (ours, 95% CI) | mean steps | paper SR | paper MTD / SN |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| planner | env | n | SR (ours, 95% CI) | MTD m (ours, 95% CI) | mean steps | decision ms | paper SR "
+          "| paper MTD / SN |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for planner in PLANNERS:
         for env in ENVS:
             d = Path(root) / env / planner
@@ -31,6 +34,7 @@ def main(root: str) -> None:
             df = load_results(d)
             sr = success_rate(df["success"].to_numpy())
             m = mean_travel_distance(df["distance_m"].to_numpy(), df["success"].to_numpy())
+            t = decision_time(df["decision_time_mean_s"].to_numpy(), df["n_decisions"].to_numpy())["mean"]
             key = planner.split("__")[0]
             if env.startswith("env"):
                 p = paper["table3"].get(env, {}).get(key, {})
@@ -39,7 +43,7 @@ def main(root: str) -> None:
                 p = paper["table6"].get(key, {}).get(env, {})
                 p_sr, p_2 = p.get("sr", "-"), (f"SN {p['sn']} (real gym, 10 trials)" if p else "-")
             print(f"| {planner} | {env} | {len(df)} | {sr.format(scale=100, digits=1, unit='%')} "
-                  f"| {m.format(digits=1)} | {df['steps'].mean():.1f} | {p_sr} | {p_2} |")
+                  f"| {m.format(digits=1)} | {df['steps'].mean():.1f} | {t.value * 1e3:.2f} | {p_sr} | {p_2} |")
 
 
 def paired(root: str, a: str = "infotaxis", b: str = "entrotaxis") -> None:
@@ -67,3 +71,7 @@ if __name__ == "__main__":
     paired(root, "cig_rl__short", "cig_rl__wo_curiosity-short")
     paired(root, "pc_dqn__short", "cig_rl__short")
     paired(root, "agdc__short", "cig_rl__short")
+    paired(root, "aid_rl__short", "cig_rl__short")
+    paired(root, "gmm_ig_rl__short", "cig_rl__short")
+    paired(root, "mvg_rddpg__short", "cig_rl__short")
+    paired(root, "aid_rl__short", "infotaxis")

@@ -82,20 +82,15 @@ def _cmd_run(args) -> int:
     from .report.console import print_summary
     from .runner.evaluate import evaluate
     from .runner.records import load_results
-    from .sim.scenario import frozen_eval_scenarios, sample_scenarios
+    from .sim.scenario import eval_scenarios
 
     config, label = _checkpoint_config(args, env, parse_config(args.config))
     if label is not None and variant == "default":
         variant = label
+    scenarios = eval_scenarios(env, args.episodes, args.seed, draw_hint="--seed S")
     if args.seed is None:
-        scenarios = frozen_eval_scenarios(env)
-        if args.episodes > len(scenarios):
-            raise ValueError(f"--episodes {args.episodes} exceeds the {len(scenarios)} frozen eval scenarios "
-                             f"of {env.name}; use --episodes <= {len(scenarios)} or --seed S to draw more")
-        scenarios, source = scenarios[: args.episodes], {"kind": "frozen"}
-        where = "frozen eval set"
+        source, where = {"kind": "frozen"}, "frozen eval set"
     else:
-        scenarios = sample_scenarios(env, args.episodes, seed=args.seed)
         source, where = {"kind": "seed", "seed": args.seed}, f"eval branch, seed {args.seed}"
     result = evaluate(args.agent, config, env, scenarios, args.workers, args.out, variant=variant,
                       progress=not args.no_progress, scenario_source=source, repair=args.repair,

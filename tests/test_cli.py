@@ -45,7 +45,7 @@ def test_path_agent_runs_and_prints_the_metrics(tmp_path, monkeypatch, capsys):
     (["--agent", "tests.planners_for_tests:Nope", "--env", "1"], "has no class"),
     (["--agent", GO_WEST, "--env", "7"], "unknown env"),
     (["--agent", GO_WEST, "--env", "1", "--episodes", "0"], "--episodes 0 must be >= 1"),
-    (["--agent", GO_WEST, "--env", "1", "--episodes", "1001"], "use --episodes <= 1000"),
+    (["--agent", GO_WEST, "--env", "1", "--episodes", "1001"], "ask for at most 1000 or use --seed S"),
     (["--agent", GO_WEST, "--env", "1", "--workers", "0"], "--workers 0 must be >= 1"),
     (["--agent", GO_WEST, "--env", "1", "--seed", "-1"], "--seed -1 must be >= 0"),
     (["--agent", GO_WEST, "--env", "1", "--config", "novalue"], "KEY=VALUE"),

@@ -89,3 +89,13 @@ def test_bad_draw_arguments():
         sample_scenarios(env, -1)
     with pytest.raises(ValueError):
         sample_scenarios(env, 1, seed=-2)
+
+
+def test_eval_scenarios_is_the_frozen_prefix_or_the_seeded_draw():
+    from ste_bench.sim.scenario import eval_scenarios, frozen_eval_scenarios, sample_scenarios
+
+    env = load_env("env1")
+    assert eval_scenarios(env, 5) == frozen_eval_scenarios(env)[:5]
+    assert eval_scenarios(env, 3, seed=7) == sample_scenarios(env, 3, seed=7)
+    with pytest.raises(ValueError, match=r"1001 episodes exceed the 1000 frozen .* use eval_seed"):
+        eval_scenarios(env, 1001, draw_hint="eval_seed")

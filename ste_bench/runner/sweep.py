@@ -216,16 +216,10 @@ def _eval_env_and_scenarios(cell: Cell):
     ``episodes`` scenarios of that eval-branch draw (as ``ste-bench run --seed S``)."""
     from ..envs import load_env
     from ..envs.overrides import apply_env_overrides
-    from ..sim.scenario import frozen_eval_scenarios, sample_scenarios
+    from ..sim.scenario import eval_scenarios
 
     env = apply_env_overrides(load_env(cell.env), list(cell.env_set), frozen=cell.eval_seed is None)
-    if cell.eval_seed is not None:
-        return env, sample_scenarios(env, cell.episodes, seed=cell.eval_seed)
-    scenarios = frozen_eval_scenarios(env)
-    if cell.episodes > len(scenarios):
-        raise ValueError(f"episodes = {cell.episodes} exceeds the {len(scenarios)} frozen eval scenarios of "
-                         f"{env.name}; or set eval_seed to draw validation scenarios")
-    return env, scenarios[: cell.episodes]
+    return env, eval_scenarios(env, cell.episodes, cell.eval_seed, draw_hint="eval_seed in the cell")
 
 
 def _results_state(directory: Path, config: dict, ids: list[int]) -> tuple[str, str, int]:

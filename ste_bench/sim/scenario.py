@@ -177,6 +177,25 @@ def frozen_eval_scenarios(env: EnvSpec) -> list[Scenario]:
     return scenarios_from_csv(data.decode(), name)
 
 
+def eval_scenarios(env: EnvSpec, episodes: int, seed: int | None = None,
+                   draw_hint: str = "--seed S") -> list[Scenario]:
+    """What an evaluation scores: the first ``episodes`` frozen eval scenarios of ``env`` or, with ``seed``,
+    scenarios 0 .. episodes-1 of that seed's eval-branch draw (validation scenarios).  One rule for
+    ``ste-bench run`` and the sweep's cells.
+
+    Raises:
+        ValueError: more episodes than the frozen set holds (the message names ``draw_hint``, the way
+            the caller's user asks for a seeded draw), or an env without a frozen set.
+    """
+    if seed is not None:
+        return sample_scenarios(env, episodes, seed=seed)
+    scenarios = frozen_eval_scenarios(env)
+    if episodes > len(scenarios):
+        raise ValueError(f"{episodes} episodes exceed the {len(scenarios)} frozen eval scenarios of {env.name}; "
+                         f"ask for at most {len(scenarios)} or use {draw_hint} to draw validation scenarios")
+    return scenarios[:episodes]
+
+
 def write_frozen_sets(directory, envs: list[EnvSpec]) -> None:
     """(Maintainers only) regenerate the frozen CSVs and SHA256SUMS.  Changing them changes every result."""
     from pathlib import Path
