@@ -30,7 +30,7 @@ def test_failing_planner_ends_the_run_keeps_earlier_rows_and_names_the_scenario(
     bad = SCENARIOS[3]
     t0 = time.monotonic()
     res = run_fast(["--agent", T + "FailsOnScenario", "--config", f"fail_start_x={bad.start_x!r}", "--episodes", "8",
-                "--workers", workers, "--out", "R"], tmp_path, timeout=90)
+                    "--workers", workers, "--out", "R"], tmp_path, timeout=90)
     assert time.monotonic() - t0 < 60
     line = error_line(res)
     assert res.rc == 1
@@ -54,7 +54,7 @@ def test_planner_failing_in_the_warm_up_with_two_workers_never_hangs(tmp_path, p
 
 def test_debug_shows_the_planner_traceback(tmp_path):
     res = run_fast(["--agent", T + "RaisesInAct", "--episodes", "1", "--out", "R"], tmp_path,
-               env={"STE_BENCH_DEBUG": "1"})
+                   env={"STE_BENCH_DEBUG": "1"})
     assert res.rc == 1 and "Traceback" in res.err and "boom in act" in res.err
     assert res.err.strip().splitlines()[-1].startswith("ste-bench: error: ")
 
