@@ -14,10 +14,10 @@ from pathlib import Path
 from ste_bench.report.metrics import decision_time, mean_travel_distance, paired_comparison, success_rate
 from ste_bench.runner.records import load_results
 
-PLANNERS = ("infotaxis", "entrotaxis", "random_heading", "head_to_estimate", "cig_rl__short", "cig_rl__short-seed1",
-            "cig_rl__wo_curiosity-short", "pc_dqn__short", "pc_dqn__short-seed1", "agdc__short", "agdc__short-seed1",
-            "aid_rl__short",
-            "aid_rl__short-seed1", "aid_rl__short-seed2", "gmm_ig_rl__short", "gmm_ig_rl__short-seed1",
+PLANNERS = ("infotaxis", "entrotaxis", "random_heading", "head_to_estimate",
+            "cig_rl__short", "cig_rl__short-seed1", "cig_rl__short-seed2", "cig_rl__wo_curiosity-short",
+            "pc_dqn__short", "pc_dqn__short-seed1", "agdc__short", "agdc__short-seed1",
+            "aid_rl__short", "aid_rl__short-seed1", "aid_rl__short-seed2", "gmm_ig_rl__short", "gmm_ig_rl__short-seed1",
             "mvg_rddpg__short", "mvg_rddpg__short-trained_env1")
 ENVS = ("env1", "env2", "real_a", "real_b")
 
