@@ -189,6 +189,12 @@ def _stop_pool(executor: ProcessPoolExecutor) -> None:
         proc.terminate()
     for proc in list((getattr(executor, "_processes", None) or {}).values()):
         proc.join(timeout=5)
+    # Let the executor's manager thread finish closing its wakeup pipe now.  Left running, it races
+    # CPython 3.11's exit hook (concurrent.futures.process._python_exit), which may write to the pipe
+    # as it closes and print "Exception ignored ... OSError: Bad file descriptor" after our one line.
+    manager = getattr(executor, "_executor_manager_thread", None)
+    if manager is not None and manager.is_alive():
+        manager.join(timeout=5)
 
 
 class Backend(abc.ABC):
