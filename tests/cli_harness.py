@@ -3,7 +3,8 @@
 ``run_cli`` returns ``CliResult`` (exit code, stdout, stderr); ``snapshot(path)`` maps every file below
 ``path`` to its sha256, so ``assert snapshot(d) == before`` proves a failed command touched nothing.
 ``one_error_line(result)`` asserts the error contract: exactly one stderr line starting with
-``ste-bench: error:`` and no traceback.
+``ste-bench: error:`` and no traceback.  ``rows_without_timings(folder)`` reads a results folder's rows
+without the timing columns (the only ones that differ between runs), for comparing two runs.
 """
 
 from __future__ import annotations
@@ -14,6 +15,9 @@ import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+
+from ste_bench.runner import records
+from ste_bench.runner.episode import TIMING_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -85,3 +89,8 @@ def one_error_line(result: CliResult, *must_contain: str) -> str:
     for text in must_contain:
         assert text in lines[0], f"{text!r} not in {lines[0]!r}"
     return lines[0]
+
+
+def rows_without_timings(folder: str | Path):
+    """The rows of a results folder (a DataFrame) without the timing columns."""
+    return records.load_results(folder).drop(columns=list(TIMING_COLUMNS))

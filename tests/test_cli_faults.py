@@ -17,8 +17,8 @@ from ste_bench import load_env
 from ste_bench.runner import records
 from ste_bench.sim.scenario import frozen_eval_scenarios
 
-from .cli_faults_common import FAST, T, error_line, rows, run_fast
-from .cli_harness import ROOT, run_cli
+from .cli_faults_common import FAST, T, run_fast
+from .cli_harness import ROOT, one_error_line, rows_without_timings, run_cli
 
 SCENARIOS = frozen_eval_scenarios(load_env("env1"))
 
@@ -32,7 +32,7 @@ def test_failing_planner_ends_the_run_keeps_earlier_rows_and_names_the_scenario(
     res = run_fast(["--agent", T + "FailsOnScenario", "--config", f"fail_start_x={bad.start_x!r}", "--episodes", "8",
                     "--workers", workers, "--out", "R"], tmp_path, timeout=90)
     assert time.monotonic() - t0 < 60
-    line = error_line(res)
+    line = one_error_line(res)
     assert res.rc == 1
     assert "FailsOnScenario" in line and "RuntimeError: planted failure" in line and "scenario 3" in line
     d = tmp_path / "R" / "env1" / "fails_on_scenario"
@@ -45,7 +45,7 @@ def test_planner_failing_in_the_warm_up_with_two_workers_never_hangs(tmp_path, p
     t0 = time.monotonic()
     res = run_fast(["--agent", T + planner, "--episodes", "6", "--workers", "2", "--out", "R"], tmp_path, timeout=90)
     assert time.monotonic() - t0 < 60
-    line = error_line(res)
+    line = one_error_line(res)
     assert res.rc == 1 and "scenario 0" in line and planner in line
     # No worker outlives the run.
     out = subprocess.run(["pgrep", "-f", "multiprocessing.spawn"], capture_output=True, text=True)
@@ -68,7 +68,7 @@ def test_a_second_writer_is_refused_and_no_row_is_doubled(tmp_path):
     proc.send_signal(signal.SIGTERM)
     proc.communicate(timeout=60)
     assert still_running, "the first run ended before the second started; the test proves nothing"
-    line = error_line(second)
+    line = one_error_line(second)
     assert second.rc == 2 and "another ste-bench run is writing" in line
     ids = records.load_results(d)["scenario_id"].tolist()
     assert ids == list(range(len(ids))) and len(ids) >= 3  # every row once, in order
@@ -106,7 +106,7 @@ def test_kill_9_is_recorded_as_interrupted_and_the_rerun_completes_the_same_rows
     from ste_bench.cli import main
 
     assert main([*args[:-len(FAST) - 2], "--out", str(tmp_path / "CLEAN"), *FAST]) == 0
-    assert rows(d).equals(rows(tmp_path / "CLEAN" / "env1" / "slow_circler"))
+    assert rows_without_timings(d).equals(rows_without_timings(tmp_path / "CLEAN" / "env1" / "slow_circler"))
 
 
 @pytest.mark.parametrize("workers", ["1", "2"])

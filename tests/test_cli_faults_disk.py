@@ -18,8 +18,8 @@ import pytest
 from ste_bench import load_env
 from ste_bench.runner import records
 
-from .cli_faults_common import FAST, T, error_line, run_fast
-from .cli_harness import ROOT, run_cli, snapshot
+from .cli_faults_common import FAST, T, run_fast
+from .cli_harness import ROOT, one_error_line, run_cli, snapshot
 
 
 @pytest.fixture(scope="module")
@@ -98,7 +98,7 @@ def test_full_disk_one_line_no_temporary_file_and_nothing_changed(made, tmp_path
 @pytest.mark.parametrize("variant", ["../../escape", "", "a/b", ".hidden", "x y"])
 def test_unsafe_variant_is_refused_and_nothing_is_written(tmp_path, variant):
     res = run_fast(["--agent", T + "GoWest", "--episodes", "1", "--variant", variant, "--out", "R"], tmp_path)
-    line = error_line(res)
+    line = one_error_line(res)
     assert res.rc == 2 and "variant" in line and "safe name" in line
     assert not any(tmp_path.iterdir())
 
@@ -125,7 +125,7 @@ def _fake_checkpoint(path: Path, env_name: str) -> Path:
 def test_checkpoint_from_another_env_is_refused_unless_allowed(tmp_path):
     ckpt = _fake_checkpoint(tmp_path / "ckpt", "env2")
     res = run_fast(["--agent", "cig_rl", "--checkpoint", str(ckpt), "--episodes", "1", "--out", "R"], tmp_path)
-    line = error_line(res)
+    line = one_error_line(res)
     assert res.rc == 2 and "trained on env2, not env1" in line and "--allow-other-env" in line
     assert not (tmp_path / "R").exists()
 

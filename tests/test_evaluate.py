@@ -4,17 +4,14 @@ import pytest
 
 from ste_bench import load_env
 from ste_bench.runner import records
-from ste_bench.runner.episode import TIMING_COLUMNS
 from ste_bench.runner.evaluate import Interrupted, evaluate
 from ste_bench.sim.scenario import frozen_eval_scenarios
+
+from .cli_harness import rows_without_timings
 
 ENV = load_env("env1").replace(n_particles=150, max_steps=12)
 SCENARIOS = frozen_eval_scenarios(ENV)[:6]
 CIRCLER = "tests.planners_for_tests:Circler"
-
-
-def _table(d):
-    return records.load_results(d).drop(columns=list(TIMING_COLUMNS))
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +31,7 @@ def test_layout_and_counts(serial):
 def test_workers_1_and_2_give_identical_non_timing_columns(serial, tmp_path):
     res = evaluate(CIRCLER, {}, ENV, SCENARIOS, workers=2, out_dir=tmp_path, progress=False)
     assert res.n_new == 6
-    a, b = _table(serial.run_dir), _table(res.run_dir)
+    a, b = rows_without_timings(serial.run_dir), rows_without_timings(res.run_dir)
     assert a.equals(b)
     # Rows are written in scenario order whatever the worker count.
     ids = [line.split(",")[4] for line in (res.run_dir / "episodes.csv").read_text().splitlines()[1:]]
@@ -47,7 +44,7 @@ def test_resume_runs_only_the_missing_scenarios(serial, tmp_path):
     assert first.n_new == 3
     second = evaluate(CIRCLER, {}, ENV, SCENARIOS, workers=1, out_dir=tmp_path, progress=False)
     assert second.n_new == 3 and second.n_skipped == 3
-    assert _table(second.run_dir).equals(_table(serial.run_dir))
+    assert rows_without_timings(second.run_dir).equals(rows_without_timings(serial.run_dir))
     again = evaluate(CIRCLER, {}, ENV, SCENARIOS, workers=1, out_dir=tmp_path, progress=False)
     assert again.n_new == 0
 
@@ -66,8 +63,8 @@ def test_ctrl_c_keeps_rows_and_rerun_resumes(serial, tmp_path):
     res = evaluate(spec, {"episodes": 2}, ENV, SCENARIOS, workers=1, out_dir=tmp_path, progress=False)
     assert res.n_new == 2 and res.n_skipped == 4 and len(records.load_results(d)) == 6
     # InterruptAfter is a Circler, so apart from the name the table is Circler's uninterrupted one.
-    cols = [c for c in _table(d).columns if c != "planner"]
-    assert _table(d)[cols].equals(_table(serial.run_dir)[cols])
+    cols = [c for c in rows_without_timings(d).columns if c != "planner"]
+    assert rows_without_timings(d)[cols].equals(rows_without_timings(serial.run_dir)[cols])
 
 
 def test_bad_arguments_fail_before_writing(tmp_path):

@@ -10,9 +10,11 @@ ray = pytest.importorskip("ray", reason="the `ray` extra is not installed (pip i
 
 from ste_bench import load_env  # noqa: E402
 from ste_bench.runner import records  # noqa: E402
-from ste_bench.runner.episode import TIMING_COLUMNS, PlannerError  # noqa: E402
+from ste_bench.runner.episode import PlannerError  # noqa: E402
 from ste_bench.runner.evaluate import evaluate  # noqa: E402
 from ste_bench.sim.scenario import frozen_eval_scenarios  # noqa: E402
+
+from .cli_harness import rows_without_timings  # noqa: E402
 
 T = "tests.planners_for_tests:"
 # env1's frozen scenarios with a small filter and short episodes (like test_cli_faults.py's FAST).
@@ -36,10 +38,6 @@ def ray_backend():
             os.environ["RAY_ADDRESS"] = address
 
 
-def _rows(d):
-    return records.load_results(d).drop(columns=list(TIMING_COLUMNS))
-
-
 def _local(tmp_path, spec, config, scenarios=SCENARIOS):
     """The reference rows: in this process (equal to the local pool's with any --workers: test_evaluate)."""
     return evaluate(spec, config, ENV, scenarios, workers=1, out_dir=tmp_path / "local", progress=False)
@@ -51,7 +49,7 @@ def test_ray_rows_equal_the_local_pools_row_for_row(ray_backend, tmp_path):
     res = evaluate(T + "Circler", {}, ENV, SCENARIOS, workers=2, out_dir=tmp_path / "ray", progress=False,
                    backend=ray_backend)
     assert res.n_new == len(SCENARIOS)
-    a, b = _rows(local.run_dir), _rows(res.run_dir)
+    a, b = rows_without_timings(local.run_dir), rows_without_timings(res.run_dir)
     assert list(b["scenario_id"]) == [s.scenario_id for s in SCENARIOS]
     assert a.equals(b)
     assert records.read_manifest(res.run_dir)["runs"][-1]["backend"]["name"] == "ray"
@@ -69,11 +67,11 @@ def test_a_killed_worker_is_retried_and_no_row_is_lost_or_doubled(ray_backend, t
     res = evaluate(spec, config, ENV, SCENARIOS, workers=2, out_dir=tmp_path / "ray", progress=False,
                    backend=ray_backend)
     assert marker.exists(), "the planted kill never happened"
-    rows = _rows(res.run_dir)
+    rows = rows_without_timings(res.run_dir)
     assert list(rows["scenario_id"]) == [s.scenario_id for s in SCENARIOS]  # each once, in order
     # The same planner with the marker already there (no kill) in the local pool gives the same rows.
     local = _local(tmp_path, spec, config)
-    assert _rows(local.run_dir).equals(rows)
+    assert rows_without_timings(local.run_dir).equals(rows)
 
 
 @pytest.mark.slow
@@ -101,7 +99,7 @@ def test_run_with_backend_ray_through_the_cli(ray_backend, tmp_path, monkeypatch
     assert main([*args, "--out", "L"]) == 0
     assert main([*args, "--out", "R", "--backend", "ray", "--workers", "2"]) == 0
     assert "6 new" in capsys.readouterr().out
-    assert _rows(tmp_path / "L/env1/circler").equals(_rows(tmp_path / "R/env1/circler"))
+    assert rows_without_timings(tmp_path / "L/env1/circler").equals(rows_without_timings(tmp_path / "R/env1/circler"))
     assert ray.is_initialized()  # the CLI used the Ray it found and left it running
 
 
@@ -139,7 +137,7 @@ def test_sweep_on_ray_runs_the_cells_and_a_failing_cell_fails_once(ray_backend, 
     assert "heading" in failed["ConstantHeading"]
     assert result.evaluated == 2
     local = _local(tmp_path, T + "Circler", {}, frozen_eval_scenarios(ENV)[:6])
-    assert _rows(local.run_dir).equals(_rows(tmp_path / "R/env1/circler"))
+    assert rows_without_timings(local.run_dir).equals(rows_without_timings(tmp_path / "R/env1/circler"))
     assert len(records.load_results(tmp_path / "R/env1/head_to_estimate")) == 6
 
 
