@@ -36,6 +36,9 @@ and every committed checkpoint stay what they were, and each is recorded in a ma
 * ``ent_init<x>`` (``ent_init0.1``): SAC's initial entropy coefficient (``ent_coef="auto_<x>"``);
   ``target_ent_<x>`` (``target_ent_-2``): SAC's target entropy instead of -dim(A) = -1.
 * ``grad_every2`` (one gradient step every 2 env steps), ``grad2`` (2 gradient steps per env step).
+* ``imitate<w>`` (``imitate1``): imitation of Infotaxis (``common/imitation.py``: Infotaxis labels on
+  the learner's own states, an expert warm-up, an auxiliary actor loss of weight w).  **Not the
+  paper's method**: a labelled variant that measures how far SAC is from what the state allows.
 * Any of these (and the ablations) compose with ``+``: ``--variant log_std+relative+reward_x0.1``
   applies each part's overrides in order (deep merge); the name is the folder and results label.
 """
@@ -70,6 +73,10 @@ class CIGRLConfig:
             ``"auto"``).  Why: at 1 the entropy term is about the size of one step's extrinsic reward
             (around -1 to -2), so early training weighs exploration as much as the task until the
             tuned coefficient has come down.
+        imitation_weight: w of the imitation arm (``common/imitation.py``: Infotaxis labels on the
+            learner's states, an expert warm-up, an auxiliary actor loss w * mean|Q| * L_imit); 0 is
+            off.  NOT the paper's method: a labelled variant that measures how far SAC is from what
+            the state allows.
     """
 
     net_arch: tuple[int, ...] = (256, 64)
@@ -86,9 +93,11 @@ class CIGRLConfig:
     gmm_features: GMMFeatures = field(default_factory=GMMFeatures)
     target_entropy: float | None = None
     ent_coef_init: float = 1.0
+    imitation_weight: float = 0.0
 
     #: Fields added after checkpoints were committed: left out of manifests at their default.
-    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("gmm_features", "target_entropy", "ent_coef_init")
+    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("gmm_features", "target_entropy", "ent_coef_init",
+                                                    "imitation_weight")
 
     def __post_init__(self) -> None:
         check_learner_config(self)
@@ -106,6 +115,8 @@ class CIGRLConfig:
         if not (isinstance(self.ent_coef_init, int | float) and self.ent_coef_init > 0
                 and math.isfinite(self.ent_coef_init)):
             raise ValueError(f"ent_coef_init={self.ent_coef_init!r} must be a finite number > 0")
+        if self.imitation_weight < 0:
+            raise ValueError(f"imitation_weight={self.imitation_weight!r} must be >= 0 (0 is off)")
 
     def sb3_entropy_args(self) -> dict:
         """``ent_coef`` and ``target_entropy`` for SB3's SAC: ``"auto"`` / ``"auto"`` at the defaults
@@ -151,6 +162,7 @@ class CIGRL(SB3Planner):
         "mi_x<x>": ("reward", "information_weight"),
         "ent_init<x>": ("ent_coef_init",),
         "target_ent": ("target_entropy",),
+        "imitate<x>": ("imitation_weight",),
     }
     model_path = "ste_bench.agents.common.sac_curiosity:CuriositySAC"
     cfg: CIGRLConfig
@@ -161,7 +173,7 @@ class CIGRL(SB3Planner):
             "MlpPolicy", vec_env, curiosity=cfg.curiosity, belief_dim=vec_env.observation_space.shape[0] - 2,
             learning_rate=cfg.learning_rate, buffer_size=profile.buffer_size, batch_size=profile.batch_size,
             learning_starts=profile.learning_starts, gamma=cfg.gamma, tau=cfg.tau, train_freq=cfg.train_freq,
-            gradient_steps=cfg.gradient_steps, **cfg.sb3_entropy_args(),
+            gradient_steps=cfg.gradient_steps, **cfg.sb3_entropy_args(), imitation_weight=cfg.imitation_weight,
             policy_kwargs={"net_arch": list(cfg.net_arch)}, seed=seed, device="cpu", verbose=0,
         )
 

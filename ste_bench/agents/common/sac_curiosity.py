@@ -23,6 +23,8 @@ curiosity update from one forward pass.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch as th
 from stable_baselines3 import SAC
@@ -32,26 +34,51 @@ from torch.nn import functional as F
 
 from .curiosity import CuriosityModule, CuriosityTrainer
 from .curiosity_config import CuriosityConfig
+from .imitation import expert_heading, heading_to_action, imitation_loss
 
 
 class CuriosityReplayBuffer(ReplayBuffer):
     """SB3's replay buffer with two hooks set by ``CuriositySAC``: ``on_add(obs, next_obs, action,
     reward) -> reward`` before a transition is stored, and ``on_sample(samples) -> samples`` after a
-    minibatch is drawn.  Hooks are not pickled (``save_replay_buffer`` writes the data only)."""
+    minibatch is drawn.  Hooks are not pickled (``save_replay_buffer`` writes the data only).
+
+    For the imitation arm (``common/imitation.py``; one env only) it also keeps an expert heading per
+    stored transition: ``enable_expert_labels()`` allocates ``expert_headings`` (buffer_size,) float32,
+    NaN where none; ``add`` stores ``pending_expert_heading`` beside the transition; every ``sample``
+    remembers its rows in ``last_batch_inds`` (``expert_headings[last_batch_inds]`` are the batch's
+    labels).  Both are saved with the buffer's data."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self.on_add = None
         self.on_sample = None
+        self.expert_headings: np.ndarray | None = None
+        self.pending_expert_heading = float("nan")
+        self.last_batch_inds: np.ndarray | None = None
+
+    def enable_expert_labels(self) -> None:
+        """Allocate the expert-heading column (kept when it exists already, e.g. a loaded buffer)."""
+        if self.n_envs != 1:
+            raise ValueError(f"expert labels need one training env, not {self.n_envs}")
+        if getattr(self, "expert_headings", None) is None:
+            self.expert_headings = np.full(self.buffer_size, np.nan, dtype=np.float32)
+            self.pending_expert_heading = float("nan")
 
     def add(self, obs, next_obs, action, reward, done, infos) -> None:
         if self.on_add is not None:
             reward = self.on_add(obs, next_obs, action, reward)
+        if getattr(self, "expert_headings", None) is not None:
+            self.expert_headings[self.pos] = self.pending_expert_heading  # pos: the row super().add fills
+            self.pending_expert_heading = float("nan")
         super().add(obs, next_obs, action, reward, done, infos)
 
     def sample(self, batch_size: int, env=None):
         samples = super().sample(batch_size, env=env)
         return self.on_sample(samples) if self.on_sample is not None else samples
+
+    def _get_samples(self, batch_inds, env=None):
+        self.last_batch_inds = batch_inds
+        return super()._get_samples(batch_inds, env=env)
 
     def __getstate__(self):
         state = self.__dict__.copy()
@@ -76,11 +103,19 @@ class CuriositySAC(SAC):
     #: random draws, same parameters after every step; tests/drl/test_fast_learner.py); False: SB3's.
     #: Never written into ``.zip`` files (excluded from saving): they stay interchangeable.
     fast_learner: bool = True
+    #: The imitation arm's weight w (``common/imitation.py``); 0 = off (plain CIG-RL).  A class
+    #: attribute too, so a checkpoint saved before the arm existed loads with it off.
+    imitation_weight: float = 0.0
 
     def __init__(self, policy="MlpPolicy", env=None, *, curiosity: CuriosityConfig | None = None,
-                 belief_dim: int | None = None, **kwargs):
+                 belief_dim: int | None = None, imitation_weight: float = 0.0, **kwargs):
         self.curiosity_cfg = curiosity or CuriosityConfig()
         self.belief_dim = belief_dim
+        if not (math.isfinite(imitation_weight) and imitation_weight >= 0):
+            raise ValueError(f"imitation_weight={imitation_weight!r} must be a finite number >= 0")
+        if imitation_weight > 0:  # set only when on: a default model's saved data is what it was
+            self.imitation_weight = float(imitation_weight)
+        self._expert = None
         self._fast_cache = None
         kwargs.setdefault("replay_buffer_class", CuriosityReplayBuffer)
         super().__init__(policy, env, **kwargs)
@@ -103,6 +138,8 @@ class CuriositySAC(SAC):
         if buf is None or not isinstance(buf, CuriosityReplayBuffer):
             return
         buf.on_add = buf.on_sample = None
+        if self.imitation_weight > 0:
+            buf.enable_expert_labels()
         if self.curiosity_cfg.enabled:
             buf.on_sample = self._on_sample
             if not self.curiosity_cfg.decoupled:
@@ -118,7 +155,7 @@ class CuriositySAC(SAC):
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_curiosity_trainer", "_fast_cache", "fast_learner",
-                "_lean_cache"]
+                "_lean_cache", "_expert"]
 
     # ---- the learner ----------------------------------------------------------------------------
     def _learner_lists(self):
@@ -146,6 +183,8 @@ class CuriositySAC(SAC):
         ``fast_learner = False`` falls back to SB3's ``train``.
         """
         if not self.fast_learner:
+            if self.imitation_weight > 0:
+                raise ValueError("the imitation arm needs the fast learner (SB3's SAC.train has no imitation loss)")
             return super().train(gradient_steps, batch_size)
         if not (self.policy.training and self.actor.training and self.critic.training):
             self.policy.set_training_mode(True)
@@ -169,7 +208,7 @@ class CuriositySAC(SAC):
     def _fast_train(self, gradient_steps: int, batch_size: int) -> None:
         actor_params, critic_params, target_params = self._learner_lists()
         learn_ent = self.ent_coef_optimizer is not None and self.log_ent_coef is not None
-        ent_coef_losses, ent_coefs, actor_losses, critic_losses = [], [], [], []
+        ent_coef_losses, ent_coefs, actor_losses, critic_losses, imitation_losses = [], [], [], [], []
 
         for gradient_step in range(gradient_steps):
             replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
@@ -209,6 +248,12 @@ class CuriositySAC(SAC):
             min_qf_pi, _ = th.min(q_values_pi, dim=1, keepdim=True)
             actor_loss = (ent_coef * log_prob - min_qf_pi).mean()
             actor_losses.append(actor_loss.detach())
+            if self.imitation_weight > 0:  # common/imitation.py: w * mean|Q| * L_imit, Q's scale detached
+                buf = self.replay_buffer
+                labels = th.as_tensor(buf.expert_headings[buf.last_batch_inds], device=self.device)
+                l_imit = imitation_loss(actions_pi, labels)
+                imitation_losses.append(l_imit.detach())
+                actor_loss = actor_loss + self.imitation_weight * min_qf_pi.detach().abs().mean() * l_imit
             for p in actor_params:
                 p.grad = None
             actor_loss.backward(inputs=actor_params)
@@ -229,6 +274,8 @@ class CuriositySAC(SAC):
         self.logger.record("train/critic_loss", mean(critic_losses))
         if ent_coef_losses:
             self.logger.record("train/ent_coef_loss", mean(ent_coef_losses))
+        if imitation_losses:
+            self.logger.record("train/imitation_loss", mean(imitation_losses))
 
     # ---- acting during training ----------------------------------------------------------------
     @property
@@ -256,6 +303,11 @@ class CuriositySAC(SAC):
         draw (tested).  Anything else (random warm-up steps, action noise, other policies, or
         ``fast_learner = False``) goes through SB3's own code."""
         use_policy = not (self.num_timesteps < learning_starts and not (self.use_sde and self.use_sde_at_warmup))
+        if self.imitation_weight > 0:
+            heading = self._label_expert_heading()
+            if not use_policy:  # expert warm-up: the Infotaxis action instead of a uniform one
+                action = np.array([[heading_to_action(heading)]], dtype=np.float32)
+                return action, action
         if not (self.fast_learner and use_policy and action_noise is None and isinstance(self._last_obs, np.ndarray)
                 and self._lean_rollout):
             return super()._sample_action(learning_starts, action_noise, n_envs)
@@ -265,6 +317,21 @@ class CuriositySAC(SAC):
         unscaled = self.policy.unscale_action(actions.cpu().numpy().reshape((-1, *self.action_space.shape)))
         buffer_action = self.policy.scale_action(unscaled)
         return self.policy.unscale_action(buffer_action), buffer_action
+
+    def _label_expert_heading(self) -> float:
+        """The Infotaxis heading on the training env's current state (the state of ``_last_obs``), set
+        as the buffer's pending label of the transition about to be stored (``common/imitation.py``)."""
+        if self.n_envs != 1:
+            raise ValueError(f"the imitation arm needs one training env, not {self.n_envs}")
+        if getattr(self, "_expert", None) is None:  # built lazily: a loaded model has none yet
+            from ...baselines.infotaxis import Infotaxis
+
+            seq = np.random.SeedSequence(self.seed or 0, spawn_key=(0x1417,))
+            self._expert = (Infotaxis(), np.random.default_rng(seq))
+        expert, rng = self._expert
+        heading = expert_heading(self.env.get_attr("unwrapped")[0], expert, rng)
+        self.replay_buffer.pending_expert_heading = heading
+        return heading
 
     # ---- the two hooks --------------------------------------------------------------------------
     def _on_sample(self, samples):
