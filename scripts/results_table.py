@@ -1,6 +1,7 @@
-"""Print a markdown table of the committed 1,000-scenario results (training-free planners and the
-learned planners trained with the `short` profile), beside the paper's Table III / VI numbers (labelled as the
-paper's).  A results folder ``<planner>__<label>`` is listed under its planner name with the label.
+"""Print a markdown table of the committed 1,000-scenario results (training-free planners, the
+learned planners trained with the `short` profile and the CIG-RL study's chosen variant), beside the
+paper's Table III / VI numbers (labelled as the paper's).  A results folder ``<planner>__<label>`` is
+listed under its planner name with the label.
 
 Usage: python scripts/results_table.py [results]
 """
@@ -15,10 +16,15 @@ from ste_bench.report.metrics import decision_time, mean_travel_distance, paired
 from ste_bench.runner.records import load_results
 
 PLANNERS = ("infotaxis", "entrotaxis", "random_heading", "head_to_estimate",
-            "cig_rl__short", "cig_rl__short-seed1", "cig_rl__short-seed2", "cig_rl__wo_curiosity-short",
+            "cig_rl__short", "cig_rl__short-seed1", "cig_rl__short-seed2",
+            "cig_rl__short-stoch-feasible", "cig_rl__short-seed1-stoch-feasible", "cig_rl__short-seed2-stoch-feasible",
+            "cig_rl__wo_curiosity-short",
             "pc_dqn__short", "pc_dqn__short-seed1", "agdc__short", "agdc__short-seed1",
             "aid_rl__short", "aid_rl__short-seed1", "aid_rl__short-seed2", "gmm_ig_rl__short", "gmm_ig_rl__short-seed1",
-            "mvg_rddpg__short", "mvg_rddpg__short-trained_env1")
+            "mvg_rddpg__short", "mvg_rddpg__short-trained_env1",
+            # The CIG-RL study's chosen labelled variant (docs/cig_rl_study.md), both evaluation modes.
+            *(f"cig_rl__imitate1+prev_move-screen{seed}-{mode}" for mode in ("stoch-feasible", "det")
+              for seed in ("", "-seed1", "-seed2")))
 ENVS = ("env1", "env2", "real_a", "real_b")
 
 
@@ -76,3 +82,7 @@ if __name__ == "__main__":
     paired(root, "gmm_ig_rl__short", "cig_rl__short")
     paired(root, "mvg_rddpg__short", "cig_rl__short")
     paired(root, "aid_rl__short", "infotaxis")
+    study = "cig_rl__imitate1+prev_move-screen-stoch-feasible"
+    paired(root, study, "infotaxis")
+    paired(root, study, "head_to_estimate")
+    paired(root, study, "cig_rl__short")

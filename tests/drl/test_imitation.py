@@ -118,3 +118,28 @@ def test_imitation_needs_one_training_env():
     with pytest.raises(ValueError, match="one training env"):
         CuriositySAC("MlpPolicy", DummyVecEnv([_Box, _Box]), imitation_weight=1.0, learning_starts=0,
                      buffer_size=50, device="cpu").set_logger(configure(None, [""]))
+
+
+def test_an_interrupted_imitation_training_resumes_with_its_labels(tmp_path):
+    """The expert headings are saved with the replay buffer: after a resume every stored transition,
+    those of before the interruption included, still has its label, and the actor keeps learning."""
+    import dataclasses
+    import pickle
+
+    from ste_bench.agents.common import checkpoint as ckpt
+    from ste_bench.agents.common.training import train
+
+    from .helpers import Interrupted, interrupt_after
+
+    profile = dataclasses.replace(get_profile("smoke"), total_steps=300, checkpoint_every=100, learning_starts=50)
+    planner = CIGRL(variant="imitate1")
+    interrupt_after(planner, 250)
+    with pytest.raises(Interrupted):
+        train(planner, SPEC, profile, seed=3, out_root=tmp_path, progress=False)
+    directory = next((tmp_path / "train").rglob(ckpt.MANIFEST_NAME)).parent
+    with open(directory / ckpt.BUFFER_NAME, "rb") as f:
+        saved = pickle.load(f)
+    assert saved.pos >= 150 and np.isfinite(saved.expert_headings[:saved.pos]).all()
+    train(CIGRL(variant="imitate1"), SPEC, profile, seed=3, out_root=tmp_path, progress=False)
+    m = __import__("json").loads((directory / ckpt.MANIFEST_NAME).read_text())
+    assert m["status"] == "complete" and m["resumes"] == 1 and m["agent_config"]["imitation_weight"] == 1.0
