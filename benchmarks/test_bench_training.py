@@ -8,7 +8,10 @@ Group "CIG-RL training, 100 env steps" (conftest.py convention; the reference is
 * "[numba-fast1]" -- the same algorithm on our code (``CuriositySAC.train`` and the rollout action
   without the eval-mode switch; equal losses and actions: tests/drl/test_fast_learner.py);
 * "[numba-fast2]" -- our code with one gradient step per two env steps (the ``grad_every2`` variant,
-  an arm of the CIG-RL study: docs/cig_rl_study.md).
+  an arm of the CIG-RL study: docs/cig_rl_study.md);
+* "[numba-imitate1]" / "[numba-imitate2]" -- the study's chosen labelled variant ``imitate1+prev_move``
+  (an Infotaxis label per env step, the imitation loss) with one gradient step per env step, and the
+  same with ``grad_every2`` (equal validation SR, docs/cig_rl_study.md arm 5).
 
 Each round is ``model.learn(100 env steps)`` past the warm-up (``learning_starts`` = 300, so every
 round takes gradient steps).  Target from the issue: >= 2x env steps per second.  Single thread.
@@ -28,7 +31,8 @@ from ste_bench.agents.common.profiles import get_profile  # noqa: E402
 from ste_bench.envs import load_env  # noqa: E402
 
 STEPS = 100
-IMPLS = {"numpy": ("default", False), "numba-fast1": ("default", True), "numba-fast2": ("grad_every2", True)}
+IMPLS = {"numpy": ("default", False), "numba-fast1": ("default", True), "numba-fast2": ("grad_every2", True),
+         "numba-imitate1": ("imitate1+prev_move", True), "numba-imitate2": ("imitate1+prev_move+grad_every2", True)}
 
 
 def _model(variant: str, fast: bool):

@@ -96,6 +96,13 @@ def test_training_figures_on_a_tiny_fixture(tiny_results, tmp_path):
     assert not (out / F.INDEX_NAME).exists()  # the index is written only with every figure
 
 
+def test_training_figures_leave_out_the_study_screens(tiny_results, tmp_path):
+    _train_folder(tiny_results, "env1", "cig_rl__imitate1", "screen-seed0")
+    lines = F.make_figures(tiny_results, tmp_path / "figs", only=["fig5", "fig7"])
+    assert all("cig_rl__imitate1" not in line and "cig_rl_study_training_sr" in line for line in lines)
+    assert "cig_rl__wo_curiosity" in lines[0]
+
+
 @pytest.mark.slow
 def test_figures_are_byte_identical_when_regenerated(tiny_results, tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"

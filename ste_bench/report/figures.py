@@ -71,6 +71,8 @@ FIG1B_SCENARIO = 0
 FIG1B_PLANNERS = (("Infotaxis", "infotaxis"), ("MVG-RDDPG", "mvg_rddpg"), ("CIG-RL", "cig_rl"))
 #: Profiles tried for a checkpoint ``<profile>-seed0``, most trained first; then any other profile.
 PROFILE_ORDER = ("paper", "short")
+#: Training profiles of the CIG-RL study's screens, left out of Figs. 5 and 7 (drawn by scripts/study_curves.py).
+STUDY_PROFILES = ("screen",)
 
 #: Rolling window (training episodes) of the training curves.
 TRAIN_WINDOW = 100
@@ -165,8 +167,20 @@ def _missing_drl_note(runs) -> str:
     return "  The paper's other DRL planners: " + "; ".join(parts) + "; each appears when its training folder exists."
 
 
+def _paper_runs(results: Path) -> list[tc.TrainingRun]:
+    """The training runs Figs. 5 and 7 draw: every one but those of the CIG-RL study's screening
+    profile (``STUDY_PROFILES``), whose many arms have their own figure (scripts/study_curves.py,
+    docs/cig_rl_study.md)."""
+    return [r for r in tc.find_training_runs(results / "train") if r.profile not in STUDY_PROFILES]
+
+
+def _study_note() -> str:
+    return (f"  Runs of the CIG-RL study's {', '.join(STUDY_PROFILES)} profile are left out: their curves are in "
+            "docs/figures/cig_rl_study_training_sr.png (scripts/study_curves.py).")
+
+
 def fig5_training_success(results: Path, out_dir: Path) -> Figure:
-    runs = tc.find_training_runs(results / "train")
+    runs = _paper_runs(results)
     paths = tc.plot_seed_curves(runs, "success_rate", f"training SR (%), rolling {TRAIN_WINDOW} episodes",
                                 out_dir / "fig5_training_success", window=TRAIN_WINDOW, scale=100.0,
                                 note="SR in training: converged with the estimate within 3 m (the training "
@@ -177,12 +191,12 @@ def fig5_training_success(results: Path, out_dir: Path) -> Figure:
                + _runs_summary(runs)
                + ("  The short profile is ~1 % of the paper's 80,000 training episodes." if any(
                    r.profile == "short" for r in runs) else "")
-               + _missing_drl_note(runs))
+               + _missing_drl_note(runs) + _study_note())
     return Figure("fig5", tuple(paths), caption)
 
 
 def fig7_auxiliary_reward(results: Path, out_dir: Path) -> Figure:
-    runs = [r for r in tc.find_training_runs(results / "train")
+    runs = [r for r in _paper_runs(results)
             if r.base_agent == "cig_rl" and np.isfinite(r.log["r_a_mean"].to_numpy(dtype=float)).any()]
     paths = tc.plot_seed_curves(runs, "r_a", "auxiliary reward r$_a$ (log scale)",
                                 out_dir / "fig7_auxiliary_reward", window=TRAIN_WINDOW, log_y=True,
@@ -191,7 +205,7 @@ def fig7_auxiliary_reward(results: Path, out_dir: Path) -> Figure:
     caption = ("CIG-RL's auxiliary (curiosity) reward during training, the paper's Fig. 7: the r_a_mean column "
                f"of the training logs (the forward-model loss), rolling mean over {TRAIN_WINDOW} episodes, log "
                "scale, from the start of learning.  " + _runs_summary(runs)
-               + "  Variants without curiosity have no auxiliary reward and are left out.")
+               + "  Variants without curiosity have no auxiliary reward and are left out." + _study_note())
     return Figure("fig7", tuple(paths), caption)
 
 
