@@ -10,7 +10,8 @@ What it does (``CuriositySAC`` with ``imitation_weight`` w > 0):
   env step of training the Infotaxis heading h* on the training env's current belief is computed
   (``expert_heading``, the suite's Infotaxis with its default 4 headings, moves out of the area
   excluded, ties broken by a seeded rng) and stored beside the transition in the replay buffer
-  (``CuriosityReplayBuffer.expert_headings``).  Cost: one Infotaxis decision per env step (~1.4 ms).
+  (``CuriosityReplayBuffer.expert_headings``).  Cost: one Infotaxis decision per env step (0.6 ms,
+  ``benchmarks/test_bench_training.py``).
 * **Expert warm-up**: the uniform-random actions of SAC's warm-up (``learning_starts`` env steps) are
   replaced by the Infotaxis action, as AID-RL replaces its exploration by Entrotaxis.
 * **Auxiliary loss** in the actor's update: ``w * mean|Q(s, pi(s))| * L_imit`` added to SAC's actor
