@@ -93,6 +93,7 @@ class CuriositySAC(SAC):
     Args:
         curiosity: the module's config (default: CIG-RL's, Table II).
         belief_dim: length of the belief part of an observation (the last 2 values are the position).
+        imitation_weight: w of the imitation arm (``common/imitation.py``); 0 (default) is plain CIG-RL.
         Every other argument goes to ``stable_baselines3.SAC``.
 
     Attributes:
@@ -301,7 +302,8 @@ class CuriositySAC(SAC):
         re-checks the observation.  For a policy without mode-dependent layers the actor's output is
         the same in either mode, so the sampled action is the same, bit for bit, with the same random
         draw (tested).  Anything else (random warm-up steps, action noise, other policies, or
-        ``fast_learner = False``) goes through SB3's own code."""
+        ``fast_learner = False``) goes through SB3's own code.  With the imitation arm on, every call
+        first labels the state with Infotaxis's heading, and a warm-up step takes that heading."""
         use_policy = not (self.num_timesteps < learning_starts and not (self.use_sde and self.use_sde_at_warmup))
         if self.imitation_weight > 0:
             heading = self._label_expert_heading()
