@@ -322,9 +322,8 @@ class CuriositySAC(SAC):
 
     def _label_expert_heading(self) -> float:
         """The Infotaxis heading on the training env's current state (the state of ``_last_obs``), set
-        as the buffer's pending label of the transition about to be stored (``common/imitation.py``)."""
-        if self.n_envs != 1:
-            raise ValueError(f"the imitation arm needs one training env, not {self.n_envs}")
+        as the buffer's pending label of the transition about to be stored (``common/imitation.py``).
+        One training env only: the buffer's ``enable_expert_labels`` refuses more when the model is set up."""
         if getattr(self, "_expert", None) is None:  # built lazily: a loaded model has none yet
             from ...baselines.infotaxis import Infotaxis
 
