@@ -23,8 +23,8 @@ PLANNERS = ("infotaxis", "entrotaxis", "random_heading", "head_to_estimate",
             "aid_rl__short", "aid_rl__short-seed1", "aid_rl__short-seed2", "gmm_ig_rl__short", "gmm_ig_rl__short-seed1",
             "mvg_rddpg__short", "mvg_rddpg__short-trained_env1",
             # The CIG-RL study's chosen labelled variant (docs/cig_rl_study.md), both evaluation modes.
-            *(f"cig_rl__imitate1+prev_move-screen{seed}-{mode}" for mode in ("stoch-feasible", "det")
-              for seed in ("", "-seed1", "-seed2")))
+            *(f"cig_rl__imitate1+prev_move-{profile}{seed}-{mode}" for profile in ("short", "screen")
+              for mode in ("stoch-feasible", "det") for seed in ("", "-seed1", "-seed2")))
 ENVS = ("env1", "env2", "real_a", "real_b")
 
 
