@@ -1,6 +1,7 @@
 """The learned planners' evaluation options (``SB3Planner``'s ``action`` and ``feasible``): the defaults
-change nothing, a stochastic policy is reproducible per seed and across workers, the nearest feasible
-heading on hand cases, and bad values are one line."""
+change nothing, a stochastic policy is reproducible per seed and across workers, the circular-mean
+heading against Monte Carlo and on the wrap-around case, the nearest feasible heading on hand cases,
+and bad values are one line."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 
 from ste_bench.agents.cig_rl import CIGRL
-from ste_bench.agents.common.actions import nearest_feasible_heading
+from ste_bench.agents.common.actions import circular_mean_heading_action, nearest_feasible_heading
 from ste_bench.envs import load_env
 from ste_bench.registry import PlannerConfigError, make_planner
 from ste_bench.runner.episode import TIMING_COLUMNS, make_task, run_episode
@@ -103,6 +104,45 @@ def test_stochastic_feasible_rows_are_identical_for_one_and_two_workers(trained,
     assert a.equals(b)
 
 
+# ---- circular mean -------------------------------------------------------------------------------
+def _monte_carlo_circular_mean(mean, std, n=2_000_000):
+    theta = math.pi * np.tanh(mean + std * np.random.default_rng(0).standard_normal(n))
+    return math.atan2(np.sin(theta).mean(), np.cos(theta).mean())
+
+
+@pytest.mark.parametrize("mean, std", [(0.3, 0.5), (-0.8, 0.2), (0.1, 3.0), (-0.5, 5.0), (2.0, 1.0), (0.05, 1.2)])
+def test_the_circular_mean_agrees_with_monte_carlo(mean, std):
+    a = circular_mean_heading_action(mean, std)
+    assert -1.0 < a <= 1.0
+    error = math.remainder(math.pi * a - _monte_carlo_circular_mean(mean, std), 2 * math.pi)
+    assert error == pytest.approx(0.0, abs=5e-3)
+
+
+def test_the_circular_mean_is_the_mode_for_a_narrow_policy_and_minus_x_for_mass_at_both_ends():
+    assert circular_mean_heading_action(0.4, 1e-4) == pytest.approx(math.tanh(0.4), abs=1e-6)
+    assert circular_mean_heading_action(0.4, 0.0) == pytest.approx(math.tanh(0.4), abs=1e-12)
+    # mean 0, std 3: the samples sit near a = +-1 (heading -x); the mode tanh(0) = 0 is +x.
+    assert circular_mean_heading_action(0.0, 3.0) == 1.0
+    assert abs(circular_mean_heading_action(0.01, 3.0)) == pytest.approx(1.0, abs=1e-3)
+    for bad in [(float("nan"), 1.0), (0.0, -1.0), (0.0, float("inf"))]:
+        with pytest.raises(ValueError, match="need finite mean, std >= 0"):
+            circular_mean_heading_action(*bad)
+
+
+def test_circular_mean_is_deterministic_recorded_and_reads_the_actor(trained):
+    import torch as th
+
+    planner = CIGRL(checkpoint=trained, action="circular_mean")
+    assert planner.config()["action"] == "circular_mean"
+    for scenario in SCENARIOS[:2]:
+        assert _headings(planner, scenario) == _headings(planner, scenario)
+    state = np.random.default_rng(3).normal(size=planner.make_encoder().dim).astype(np.float32)
+    with th.no_grad():
+        mean, log_std, _ = planner.policy.actor.get_action_dist_params(th.as_tensor(state).unsqueeze(0))
+    expected = circular_mean_heading_action(float(mean[0, 0]), float(log_std.exp()[0, 0]))
+    assert planner.circular_mean_action(state)[0] == np.float32(expected)
+
+
 # ---- feasible ------------------------------------------------------------------------------------
 BOX = dataclasses.replace(make_task(ENV, SCENARIOS[0]), area=(0.0, 10.0, 0.0, 10.0), step_length=2.0)
 
@@ -159,10 +199,11 @@ def test_bad_values_are_one_line(config, match):
     assert "\n" not in str(err.value)
 
 
-def test_stochastic_needs_a_gaussian_actor(tmp_path_factory):
+@pytest.mark.parametrize("action", ["stochastic", "circular_mean"])
+def test_stochastic_and_circular_mean_need_a_gaussian_actor(tmp_path_factory, action):
     tiny = smoke_checkpoint(tmp_path_factory, "tests.drl.tiny_dqn:TinyDQN")
     from .tiny_dqn import TinyDQN
 
-    with pytest.raises(ValueError, match="action='stochastic' needs a policy with a Gaussian actor"):
-        TinyDQN(checkpoint=tiny, action="stochastic")
+    with pytest.raises(ValueError, match=f"action='{action}' needs a policy with a Gaussian actor"):
+        TinyDQN(checkpoint=tiny, action=action)
     assert np.isfinite(TinyDQN(checkpoint=tiny, feasible=True).config()["agent_config"]["learning_rate"])

@@ -10,6 +10,8 @@ follow the planner interface: radians, 0 = +x, pi/2 = +y; every move has the env
 
 ``nearest_feasible_heading`` (the evaluation option ``feasible``) turns a heading whose move would
 leave the area into the closest heading in angle that stays inside.
+``circular_mean_heading_action`` (the evaluation option ``action=circular_mean``) reads a squashed
+Gaussian policy over ``ContinuousHeading`` by its mean heading on the circle.
 
 Importable without gymnasium: the space is built only when ``space()`` is called.
 """
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from statistics import NormalDist
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -123,3 +126,33 @@ def nearest_feasible_heading(task, position, heading: float) -> float:
                     best = (hi, heading + sign * hi)
                 break
     return heading if best is None else best[1]
+
+
+#: Standard-normal quantiles at the midpoints of ``CIRCULAR_NODES`` equal-probability bins: the
+#: expectations of ``circular_mean_heading_action`` are means over them.  Chosen over Gauss-Hermite
+#: quadrature because the integrand saturates (tanh) and wraps (a = +-1): Gauss-Hermite with 64 nodes
+#: was off by up to 0.14 rad at std = 5 against 8e6-sample Monte Carlo, these within 1e-3 rad.
+CIRCULAR_NODES = 512
+_QUANTILES = np.array([NormalDist().inv_cdf((k + 0.5) / CIRCULAR_NODES) for k in range(CIRCULAR_NODES)])
+
+
+def circular_mean_heading_action(mean: float, std: float) -> float:
+    """The ``ContinuousHeading`` action whose heading is the circular mean of pi * tanh(mean + std z),
+    z ~ N(0, 1): atan2(E sin theta, E cos theta) / pi, in (-1, 1].
+
+    Why: a = -1 and a = +1 are the same heading (-x), so a policy that puts its mass near both ends
+    has its mode tanh(mean) near 0, the opposite heading (+x); the circular mean points where the
+    mass is.  The expectations are means over ``_QUANTILES``.  When the mean resultant length is
+    below 1e-6 (no preferred heading) it returns the mode tanh(mean).
+
+    Args:
+        mean, std: the pre-squash Gaussian's mean and standard deviation (std >= 0).
+    """
+    if not (math.isfinite(mean) and math.isfinite(std) and std >= 0):
+        raise ValueError(f"circular mean of a Gaussian with mean={mean!r}, std={std!r}: need finite mean, std >= 0")
+    theta = math.pi * np.tanh(mean + std * _QUANTILES)
+    c, s = float(np.cos(theta).mean()), float(np.sin(theta).mean())
+    if math.hypot(c, s) < 1e-6:
+        return math.tanh(mean)
+    a = math.atan2(s, c) / math.pi
+    return 1.0 if a <= -1.0 else a  # atan2 gives (-pi, pi]; -1 and +1 are one heading

@@ -40,7 +40,10 @@ What the base does, once for every agent:
   training config): ``action`` = ``"deterministic"`` (default: the policy's mode) or ``"stochastic"``
   (``sample_action``: a draw from the actor's squashed Gaussian, tanh(mean + std * noise), the noise
   from a ``torch.Generator`` seeded in ``reset`` from the episode's planner rng, so an episode depends
-  only on its scenario, never on the worker); ``feasible`` = ``False`` (default) or ``True``
+  only on its scenario, never on the worker) or ``"circular_mean"`` (``circular_mean_action``: the
+  circular mean of the heading pi a under that distribution, deterministic; for ``ContinuousHeading``,
+  whose a = -1 and a = +1 are one heading, so the mode tanh(mean) can point opposite to where the
+  distribution's mass is); ``feasible`` = ``False`` (default) or ``True``
   (a heading whose move would leave the area becomes the nearest feasible one,
   ``actions.nearest_feasible_heading``).  ``config()`` records an option only when it is not at its
   default (``EVAL_DEFAULTS``), so results made before the options existed stay bound to their config.
@@ -64,7 +67,7 @@ import numpy as np
 
 from ...planner import LearnedPlanner, Observation, Task
 from . import encoders
-from .actions import ContinuousHeading, HeadingActions, nearest_feasible_heading
+from .actions import ContinuousHeading, HeadingActions, circular_mean_heading_action, nearest_feasible_heading
 from .checkpoint import LOG_NAME, MANIFEST_NAME, MODEL_NAME, CheckpointError, resolve_checkpoint, verified_manifest
 from .configs import apply_overrides, check_config, config_from_dict, config_to_dict, merge_overrides, parse_number
 from .rewards import RewardConfig
@@ -117,8 +120,9 @@ class SB3Planner(LearnedPlanner):
     Args:
         checkpoint: a training folder (or its model.zip) written by ``ste-bench train``; required to act.
         variant: training variant (used by ``learn``; a loaded checkpoint brings its own).
-        action: evaluation option, ``"deterministic"`` (the policy's mode) or ``"stochastic"`` (a draw
-            from a SAC-style actor's distribution, seeded per episode; see the module docstring).
+        action: evaluation option, ``"deterministic"`` (the policy's mode), ``"stochastic"`` (a draw
+            from a SAC-style actor's distribution, seeded per episode) or ``"circular_mean"`` (that
+            distribution's circular-mean heading; ``ContinuousHeading`` only); see the module docstring.
         feasible: evaluation option; True turns a heading that would leave the area into the nearest
             feasible heading (``actions.nearest_feasible_heading``).
 
@@ -142,7 +146,7 @@ class SB3Planner(LearnedPlanner):
     #: The evaluation options and their defaults (today's behaviour); ``config()`` omits an option at
     #: its default, so results folders made before the options existed stay bound to the same config.
     EVAL_DEFAULTS: ClassVar[dict] = {"action": "deterministic", "feasible": False}
-    ACTION_CHOICES: ClassVar[tuple[str, ...]] = ("deterministic", "stochastic")
+    ACTION_CHOICES: ClassVar[tuple[str, ...]] = ("deterministic", "stochastic", "circular_mean")
 
     def __init__(self, checkpoint: str | Path | None = None, variant: str = "default",
                  action: str = "deterministic", feasible: bool = False):
@@ -321,9 +325,13 @@ class SB3Planner(LearnedPlanner):
                                   f"{self.actions().space()}; retrain the checkpoint")
         self.policy = model.policy
         self.policy.set_training_mode(False)
-        if self.action == "stochastic" and not hasattr(getattr(self.policy, "actor", None), "get_action_dist_params"):
-            raise ValueError(f"action='stochastic' needs a policy with a Gaussian actor (SAC); the "
+        gaussian = hasattr(getattr(self.policy, "actor", None), "get_action_dist_params")
+        if self.action != "deterministic" and not gaussian:
+            raise ValueError(f"action={self.action!r} needs a policy with a Gaussian actor (SAC); the "
                              f"{type(self.policy).__name__} of {directory} has none: use action=deterministic")
+        if self.action == "circular_mean" and not isinstance(self.actions(), ContinuousHeading):
+            raise ValueError(f"action='circular_mean' needs the continuous heading a * pi; {self.name}'s actions "
+                             f"are {type(self.actions()).__name__}: use action=deterministic or stochastic")
 
     def config(self) -> dict:
         out = {"agent_config": config_to_dict(self.cfg), "variant": self.variant}
@@ -352,7 +360,12 @@ class SB3Planner(LearnedPlanner):
         # last_heading: the heading returned last (what the training env passes: the one taken), for
         # encoders that feed the previous move (CIG-RL's ``prev_move`` variant); ignored by the others.
         state = self.encoder.encode(obs.belief, obs.position, last_heading=self._last_heading)
-        action = self.policy_action(state) if self.action == "deterministic" else self.sample_action(state)
+        if self.action == "deterministic":
+            action = self.policy_action(state)
+        elif self.action == "stochastic":
+            action = self.sample_action(state)
+        else:
+            action = self.circular_mean_action(state)
         heading = self.heading_of(action)
         if self.feasible:
             heading = nearest_feasible_heading(self.task, obs.position, heading)
@@ -382,6 +395,18 @@ class SB3Planner(LearnedPlanner):
             noise = th.randn(mean.shape, generator=self._sampler, dtype=mean.dtype)
             action = th.tanh(mean + log_std.exp() * noise)
         return action.cpu().numpy()[0]
+
+    def circular_mean_action(self, state: np.ndarray) -> np.ndarray:
+        """The action whose heading is the circular mean of the actor's heading distribution
+        (``action="circular_mean"``), deterministic.  With a = tanh(mean + std z), z ~ N(0, 1) and the
+        heading theta = pi a (Eq. 9), it returns atan2(E sin theta, E cos theta) / pi in (-1, 1], the
+        expectations by Gauss-Hermite quadrature (``actions.circular_mean_heading_action``)."""
+        import torch as th
+
+        with th.no_grad():
+            mean, log_std, _ = self.policy.actor.get_action_dist_params(th.as_tensor(state).unsqueeze(0))
+        m, s = float(mean.reshape(-1)[0]), float(log_std.exp().reshape(-1)[0])
+        return np.array([circular_mean_heading_action(m, s)], dtype=np.float32)
 
     def heading_of(self, action) -> float:
         """The heading (rad) of one policy action: the action set's rule, the one the training env uses."""
