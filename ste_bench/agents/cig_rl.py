@@ -32,7 +32,8 @@ and every committed checkpoint stay what they were, and each is recorded in a ma
   stds; estimate minus position; the previous heading).  ``prev_move`` is NOT the paper's state
   (Eq. 14-15): a labelled variant.
 * ``curiosity_fixed``: the three curiosity fixes (``CuriosityConfig``: cos/sin inverse target,
-  stop-gradient forward target, normalised r_a).
+  stop-gradient forward target, normalised r_a); ``inverse_cos_sin``, ``stop_gradient_target`` and
+  ``normalised_r_a``: each alone.
 * ``ent_init<x>`` (``ent_init0.1``): SAC's initial entropy coefficient (``ent_coef="auto_<x>"``);
   ``target_ent_<x>`` (``target_ent_-2``): SAC's target entropy instead of -dim(A) = -1.
 * ``grad_every2`` (one gradient step every 2 env steps), ``grad2`` (2 gradient steps per env step).
@@ -153,6 +154,10 @@ class CIGRL(SB3Planner):
         "prev_move": {"gmm_features": {"prev_move": True}},
         "curiosity_fixed": {"curiosity": {"inverse_target": "cos_sin", "stop_gradient_target": True,
                                           "normalise_reward": True}},
+        # ... and each of the three alone.
+        "inverse_cos_sin": {"curiosity": {"inverse_target": "cos_sin"}},
+        "stop_gradient_target": {"curiosity": {"stop_gradient_target": True}},
+        "normalised_r_a": {"curiosity": {"normalise_reward": True}},
         "grad_every2": {"train_freq": 2, "gradient_steps": 1},
         "grad2": {"gradient_steps": 2},
     }

@@ -307,6 +307,12 @@ def test_composed_variants_merge_in_order_and_name_folders_and_labels():
     assert merge_overrides({"a": {"b": 1, "c": 2}}, {"a": {"c": 3}}) == {"a": {"b": 1, "c": 3}}
     for name in ("reward_x<x>", "ent_init<x>", "target_ent_<x>", "log_std", "curiosity_fixed", "grad2"):
         assert name in CIGRL.variant_choices()
+    fixed = CIGRL.variant_config("curiosity_fixed").curiosity
+    alone = [CIGRL.variant_config(v).curiosity for v in ("inverse_cos_sin", "stop_gradient_target", "normalised_r_a")]
+    default = CIGRL.variant_config("default").curiosity
+    assert [c.inverse_target for c in alone] == [fixed.inverse_target, default.inverse_target, default.inverse_target]
+    assert [c.stop_gradient_target for c in alone] == [False, True, False] and fixed.stop_gradient_target
+    assert [c.normalise_reward for c in alone] == [False, False, True] and fixed.normalise_reward
     variant = "log_std+relative+reward_x0.1"
     folder = training_dir("out", "env1", "cig_rl", variant, "smoke", 0)
     assert folder == Path(f"out/train/env1/cig_rl__{variant}/smoke-seed0")
