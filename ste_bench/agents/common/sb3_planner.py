@@ -400,7 +400,7 @@ class SB3Planner(LearnedPlanner):
         """The action whose heading is the circular mean of the actor's heading distribution
         (``action="circular_mean"``), deterministic.  With a = tanh(mean + std z), z ~ N(0, 1) and the
         heading theta = pi a (Eq. 9), it returns atan2(E sin theta, E cos theta) / pi in (-1, 1], the
-        expectations by Gauss-Hermite quadrature (``actions.circular_mean_heading_action``)."""
+        expectations as means over normal quantiles (``actions.circular_mean_heading_action``)."""
         import torch as th
 
         with th.no_grad():
