@@ -82,7 +82,7 @@ if __name__ == "__main__":
     paired(root, "gmm_ig_rl__short", "cig_rl__short")
     paired(root, "mvg_rddpg__short", "cig_rl__short")
     paired(root, "aid_rl__short", "infotaxis")
-    study = "cig_rl__imitate1+prev_move-screen-stoch-feasible"
+    study = "cig_rl__imitate1+prev_move-short-stoch-feasible"
     paired(root, study, "infotaxis")
     paired(root, study, "head_to_estimate")
     paired(root, study, "cig_rl__short")
