@@ -137,7 +137,7 @@ def test_circular_mean_is_deterministic_recorded_and_reads_the_actor(trained):
     for scenario in SCENARIOS[:2]:
         assert _headings(planner, scenario) == _headings(planner, scenario)
     state = np.random.default_rng(3).normal(size=planner.make_encoder().dim).astype(np.float32)
-    with th.no_grad():
+    with th.no_grad():  # straight from SB3's actor, not through the planner's helper
         mean, log_std, _ = planner.policy.actor.get_action_dist_params(th.as_tensor(state).unsqueeze(0))
     expected = circular_mean_heading_action(float(mean[0, 0]), float(log_std.exp()[0, 0]))
     assert planner.circular_mean_action(state)[0] == np.float32(expected)

@@ -383,15 +383,24 @@ class SB3Planner(LearnedPlanner):
             action = self.policy._predict(th.as_tensor(state).unsqueeze(0), deterministic=True)
         return action.cpu().numpy()[0]
 
-    def sample_action(self, state: np.ndarray) -> np.ndarray:
-        """One draw from the actor's distribution for one observation (``action="stochastic"``): SB3's
-        squashed Gaussian, tanh(mean + std * noise), mean and log-std from the actor's
-        ``get_action_dist_params``, the standard normal noise from this episode's generator (``reset``)
-        rather than torch's global one, so the draws depend only on the episode's planner rng."""
+    def actor_distribution(self, state: np.ndarray):
+        """The actor's pre-squash Gaussian for one observation: (mean, log_std) tensors of shape
+        (1, action_dim), from SB3's ``actor.get_action_dist_params`` without gradients."""
         import torch as th
 
         with th.no_grad():
             mean, log_std, _ = self.policy.actor.get_action_dist_params(th.as_tensor(state).unsqueeze(0))
+        return mean, log_std
+
+    def sample_action(self, state: np.ndarray) -> np.ndarray:
+        """One draw from the actor's distribution for one observation (``action="stochastic"``): SB3's
+        squashed Gaussian, tanh(mean + std * noise), mean and log-std from ``actor_distribution``, the
+        standard normal noise from this episode's generator (``reset``) rather than torch's global
+        one, so the draws depend only on the episode's planner rng."""
+        import torch as th
+
+        mean, log_std = self.actor_distribution(state)
+        with th.no_grad():
             noise = th.randn(mean.shape, generator=self._sampler, dtype=mean.dtype)
             action = th.tanh(mean + log_std.exp() * noise)
         return action.cpu().numpy()[0]
@@ -401,10 +410,7 @@ class SB3Planner(LearnedPlanner):
         (``action="circular_mean"``), deterministic.  With a = tanh(mean + std z), z ~ N(0, 1) and the
         heading theta = pi a (Eq. 9), it returns atan2(E sin theta, E cos theta) / pi in (-1, 1], the
         expectations as means over normal quantiles (``actions.circular_mean_heading_action``)."""
-        import torch as th
-
-        with th.no_grad():
-            mean, log_std, _ = self.policy.actor.get_action_dist_params(th.as_tensor(state).unsqueeze(0))
+        mean, log_std = self.actor_distribution(state)
         m, s = float(mean.reshape(-1)[0]), float(log_std.exp().reshape(-1)[0])
         return np.array([circular_mean_heading_action(m, s)], dtype=np.float32)
 
