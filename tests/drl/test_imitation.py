@@ -141,5 +141,5 @@ def test_an_interrupted_imitation_training_resumes_with_its_labels(tmp_path):
         saved = pickle.load(f)
     assert saved.pos >= 150 and np.isfinite(saved.expert_headings[:saved.pos]).all()
     train(CIGRL(variant="imitate1"), SPEC, profile, seed=3, out_root=tmp_path, progress=False)
-    m = __import__("json").loads((directory / ckpt.MANIFEST_NAME).read_text())
+    m = ckpt.read_manifest(directory)
     assert m["status"] == "complete" and m["resumes"] == 1 and m["agent_config"]["imitation_weight"] == 1.0
