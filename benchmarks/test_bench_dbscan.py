@@ -6,7 +6,7 @@ Group (conftest.py convention: one group per operation, ids "[numpy]" / "[numba]
   different weight, a flat 20 % tail, filter-like log-normal weights), normalised to the unit square,
   clustered with the ``dbscan`` encoder's defaults (eps 0.05, min_samples 30, sample weights N w_i).
   "[numpy]" is scikit-learn's ``DBSCAN`` (the reference: the NumPy twin ``dbscan_numpy`` is O(N^2) and
-  for tests only), "[numba]" the grid kernel ``ste_bench.agents.common.dbscan.dbscan`` (input checks
+  for tests only), "[numba]" the grid kernel ``ste_bench.belief.dbscan.dbscan`` (input checks
   included).  Both give the same labels (asserted).  Target: >= 10x and <= 0.5 ms (scikit-learn
   takes ~10 ms on an idle machine like this one).
 
@@ -16,7 +16,7 @@ Run: ``make bench`` or ``NUMBA_NUM_THREADS=1 .venv/bin/pytest -n 0 benchmarks/te
 import numpy as np
 import pytest
 
-from ste_bench.agents.common.dbscan import dbscan
+from ste_bench.belief.dbscan import dbscan
 
 N = 2000
 EPS, MIN_SAMPLES = 0.05, 30

@@ -1,14 +1,15 @@
 """CIG-RL's learner: one SAC gradient step with the curiosity update (batch 256, FC 256 -> 64, curiosity
-on, decoupled sampling), SB3's path against ours IN THE SAME RUN (issue 10, item 1).
+on, decoupled sampling): the original two-pass curiosity hook against the one-pass hook IN THE SAME RUN.
 
 Group "SAC + curiosity gradient step" (conftest.py convention; the reference is "[numpy]" there):
 
 * "[numpy]" -- the reference: stable-baselines3's ``SAC.train`` with the original curiosity hook
   (r_a by a no-grad forward, then the curiosity update's own forward over the same batch);
-* "[numba-fast]" -- ours: ``CuriositySAC.train`` (the default) with the one-pass hook.  Both compute
-  the same numbers (tests/drl/test_fast_learner.py: bit-identical losses and parameters).
+* "[numba-fast]" -- ours: the same ``SAC.train`` (CuriositySAC does not replace it) with the one-pass
+  hook.  Both compute the same numbers (tests/drl/test_sac_learner.py).
 
-Target from the issue: >= 1.5x.  Single thread (``torch.set_num_threads(1)``).
+Target ratio: 1.5x (the update itself is SB3's, so the hook is all that differs).  Single thread
+(``torch.set_num_threads(1)``).
 
 Run: ``NUMBA_NUM_THREADS=1 .venv/bin/pytest -n 0 benchmarks/test_bench_learner.py --benchmark-only``.
 """
@@ -18,7 +19,7 @@ import pytest
 th = pytest.importorskip("torch")
 pytest.importorskip("stable_baselines3")
 
-from tests.drl.test_fast_learner import BATCH, build  # noqa: E402
+from tests.drl.test_sac_learner import BATCH, build  # noqa: E402
 
 IMPLS = {"numpy": True, "numba-fast": False}  # id -> reference?
 

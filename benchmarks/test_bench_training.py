@@ -1,12 +1,12 @@
 """A real CIG-RL training loop (env1, the full 2,000-particle filter, batch 256, curiosity on): env steps
-per second of SB3's path against ours IN THE SAME RUN (issue 10, item 1).
+per second of SB3's rollout path against ours IN THE SAME RUN.
 
 Group "CIG-RL training, 100 env steps" (conftest.py convention; the reference is "[numpy]" there):
 
-* "[numpy]" -- today's configuration on SB3's code: ``SAC.train`` and ``SAC._sample_action``
-  (``fast_learner = False``), one gradient step per env step (``train_freq = 1``);
-* "[numba-fast1]" -- the same algorithm on our code (``CuriositySAC.train`` and the rollout action
-  without the eval-mode switch; equal losses and actions: tests/drl/test_fast_learner.py);
+* "[numpy]" -- the default configuration on SB3's code: ``SAC.train`` and ``SAC._sample_action``, one
+  gradient step per env step (``train_freq = 1``);
+* "[numba-fast1]" -- the same algorithm with CuriositySAC's rollout action (no eval-mode switch; the
+  same actions: tests/drl/test_sac_learner.py); the update is ``SAC.train`` in both;
 * "[numba-fast2]" -- our code with one gradient step per two env steps (the ``grad_every2`` variant,
   an arm of the CIG-RL study: docs/cig_rl_study.md);
 * "[numba-imitate1]" / "[numba-imitate2]" -- the study's chosen labelled variant ``imitate1+prev_move``
@@ -14,16 +14,19 @@ Group "CIG-RL training, 100 env steps" (conftest.py convention; the reference is
   same with ``grad_every2`` (equal validation SR, docs/cig_rl_study.md arm 5).
 
 Each round is ``model.learn(100 env steps)`` past the warm-up (``learning_starts`` = 300, so every
-round takes gradient steps).  Target from the issue: >= 2x env steps per second.  Single thread.
+round takes gradient steps).  Target ratio: 2x env steps per second.  Single thread.
 
 Run: ``NUMBA_NUM_THREADS=1 .venv/bin/pytest -n 0 benchmarks/test_bench_training.py --benchmark-only``.
 """
+
+import functools
 
 import pytest
 
 th = pytest.importorskip("torch")
 pytest.importorskip("stable_baselines3")
 
+from stable_baselines3 import SAC  # noqa: E402
 from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
 
 from ste_bench.agents.cig_rl import CIGRL  # noqa: E402
@@ -39,7 +42,8 @@ def _model(variant: str, fast: bool):
     planner = CIGRL(variant=variant)
     vec = DummyVecEnv([lambda: planner.make_env(load_env("env1"), seed=124)])
     model = planner.build_model(vec, get_profile("short"), seed=0)
-    model.fast_learner = fast
+    if not fast:  # SB3's own rollout action (policy.predict with its mode switches)
+        model._sample_action = functools.partial(SAC._sample_action, model)
     model.learning_starts = 300
     model.learn(total_timesteps=600)  # random warm-up, then 300 steps with gradient steps (compiles, warms up)
     return model

@@ -296,8 +296,8 @@ def _cmd_tables(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .runner.spec import load_spec
-    from .runner.sweep import exit_code, run_sweep
+    from .sweep import exit_code, run_sweep
+    from .sweep.spec import load_spec
 
     result = run_sweep(load_spec(args.spec), backend=args.backend, workers=args.workers, profile=args.profile,
                        dry_run=args.dry_run, rerun_stale=args.rerun_stale, progress=not args.no_progress)

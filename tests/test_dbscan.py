@@ -1,4 +1,4 @@
-"""The grid DBSCAN kernel (ste_bench.agents.common.dbscan) against its NumPy twin and scikit-learn.
+"""The grid DBSCAN kernel (ste_bench.belief.dbscan) against its NumPy twin and scikit-learn.
 
 Labels must be equal, not only equal up to renaming: both number clusters by their lowest-index core
 point and give a border point the lowest label among its core neighbours' clusters, which is what
@@ -10,12 +10,13 @@ round differently exactly at eps.
 import numpy as np
 import pytest
 
-from ste_bench.agents.common.dbscan import dbscan, dbscan_numpy
+from ste_bench.belief.dbscan import dbscan, dbscan_numpy
 
 
 def _sklearn(points, eps, min_samples, weights=None):
-    cluster = pytest.importorskip("sklearn.cluster")
-    fit = cluster.DBSCAN(eps=eps, min_samples=min_samples, algorithm="kd_tree").fit(points, sample_weight=weights)
+    from sklearn.cluster import DBSCAN  # the dev extra (with pytest): a test dependency, never skipped
+
+    fit = DBSCAN(eps=eps, min_samples=min_samples, algorithm="kd_tree").fit(points, sample_weight=weights)
     core = np.zeros(len(points), bool)
     core[fit.core_sample_indices_] = True
     return fit.labels_, core

@@ -5,8 +5,7 @@ retried with no row lost or doubled, a deterministic failure fails once, and `ru
 from __future__ import annotations
 
 import pytest
-
-ray = pytest.importorskip("ray", reason="the `ray` extra is not installed (pip install -e '.[ray]')")
+import ray  # the `ray` extra, which `make install` and CI install: missing, this file fails, never skips
 
 from ste_bench import load_env  # noqa: E402
 from ste_bench.runner import records  # noqa: E402
@@ -107,8 +106,8 @@ def test_run_with_backend_ray_through_the_cli(ray_backend, tmp_path, monkeypatch
 def test_sweep_on_ray_runs_the_cells_and_a_failing_cell_fails_once(ray_backend, tmp_path, monkeypatch):
     import textwrap
 
-    from ste_bench.runner.spec import load_spec
-    from ste_bench.runner.sweep import run_sweep
+    from ste_bench.sweep import run_sweep
+    from ste_bench.sweep.spec import load_spec
 
     monkeypatch.chdir(tmp_path)
     spec = tmp_path / "s.toml"

@@ -13,9 +13,10 @@ from pathlib import Path
 
 import pytest
 
+from ste_bench import sweep
 from ste_bench.cli import main
-from ste_bench.runner import records, sweep
-from ste_bench.runner.spec import SpecError, load_spec
+from ste_bench.runner import records
+from ste_bench.sweep.spec import SpecError, load_spec
 
 from .cli_harness import ROOT
 
@@ -84,7 +85,6 @@ def tiny_profile(monkeypatch):
 
 
 def test_smoke_sweep_trains_evaluates_resumes_and_a_bad_cell_fails_once(tmp_path, monkeypatch, capsys, tiny_profile):
-    pytest.importorskip("torch", reason="the learned cell needs the drl extra")
     monkeypatch.chdir(tmp_path)
     bad = """
     [[cells]]
@@ -225,7 +225,7 @@ def test_estimates_come_from_measured_rates(tmp_path):
 def test_import_and_the_local_backend_never_import_ray(tmp_path):
     code = textwrap.dedent(f"""
         import sys
-        import ste_bench, ste_bench.cli, ste_bench.runner.sweep, ste_bench.runner.spec
+        import ste_bench, ste_bench.cli, ste_bench.sweep, ste_bench.sweep.spec
         from ste_bench import load_env
         from ste_bench.runner.evaluate import evaluate
         from ste_bench.sim.scenario import frozen_eval_scenarios

@@ -53,8 +53,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..baselines.entrotaxis import Entrotaxis
 from ..baselines.greedy import pick_best
+from ..registry import make_planner
 from .common.dqn import DQNPlanner, DQNSettings, build_dqn, check_dqn_config
 from .common.rewards import RewardConfig
 
@@ -70,13 +70,21 @@ EXPLORE_CHOICES = ("entrotaxis", "uniform")
 def entrotaxis_action(env: STEEnv, n_headings: int, rng: np.random.Generator) -> int:
     """The Entrotaxis action k (heading 2 pi k / n) in the training env's current state: the feasible
     heading with the largest predictive entropy H(Z) of the next reading (nats), ties broken with
-    ``rng``; a uniform action when every move would leave the area (the env refuses it)."""
-    explorer = Entrotaxis(n_headings=n_headings)
+    ``rng``; a uniform action when every move would leave the area (the env refuses it).  Entrotaxis
+    comes from the registry (agents never import another planner's module); one instance per heading
+    count, reset on every call."""
+    explorer = _explorer(n_headings)
     explorer.reset(env.task, rng)
     scores = explorer.scores(env.planner_observation())  # (n,), -inf where the move leaves the area
     if not np.isfinite(scores).any():
         return int(rng.integers(n_headings))
     return pick_best(scores, explorer.cfg.tie_tol, rng)
+
+
+@functools.cache
+def _explorer(n_headings: int):
+    """The registry's Entrotaxis with ``n_headings`` headings (made once per count and process)."""
+    return make_planner("entrotaxis", n_headings=n_headings)
 
 
 @functools.cache

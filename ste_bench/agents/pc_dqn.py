@@ -27,7 +27,7 @@ public.  What we chose, and why:
   prior is noise, a region twice as dense is a cluster); for the K = 3 heaviest clusters the weighted
   centroid (x, y), the spread sqrt(var x + var y) on a log scale and the weight share, then the number
   of clusters / 10 and the noise share, zero-padded: 14 belief values + the agent position = 16
-  inputs in [0, 1].  The kernel (``common/dbscan.py``) gives scikit-learn's labels, at ~30x its speed.
+  inputs in [0, 1].  The kernel (``belief/dbscan.py``) gives scikit-learn's labels, at ~30x its speed.
 * **Reward**: the same extrinsic reward as CIG-RL (``common/rewards.py``: I(p_{t+1}) minus the
   variance-weighted distance to the estimate, +10 on a successful convergence, -5 for a move out of
   the area, which is refused).  Why: the paper's reward is not public, and one shared reward makes

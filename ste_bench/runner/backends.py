@@ -53,8 +53,6 @@ from ..sim.scenario import Scenario
 from . import records
 from .episode import PlannerError, run_episode, warm_up
 
-BACKENDS = ("local", "ray")
-
 
 class EpisodeFailed(PlannerError):
     """An episode failed in a worker process.  Carries the worker's traceback text (for ``--debug``);
@@ -284,24 +282,3 @@ class LocalPool(Backend):
             executor.shutdown(wait=True)
         finally:
             _stop_pool(executor)
-
-
-def make_backend(name: str, workers: int):
-    """``"local"`` -> ``LocalPool(workers)``; ``"ray"`` -> ``ray_backend.RayBackend(workers)`` (which
-    starts or joins Ray on first use).
-
-    Raises:
-        ValueError: an unknown name, or ``ray`` without the ``ray`` extra installed.
-    """
-    if name == "local":
-        return LocalPool(workers)
-    if name == "ray":
-        try:
-            import ray  # noqa: F401
-        except ModuleNotFoundError:
-            raise ValueError("--backend ray needs the ray extra: pip install -e '.[ray]' (or pip install "
-                             "'ste-bench[ray]'); the default --backend local needs nothing") from None
-        from .ray_backend import RayBackend
-
-        return RayBackend(workers)
-    raise ValueError(f"unknown backend {name!r}: choose one of {', '.join(BACKENDS)}")

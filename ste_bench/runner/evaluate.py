@@ -36,7 +36,8 @@ from ..names import check_name
 from ..registry import make_planner
 from ..sim.scenario import Scenario
 from . import records
-from .backends import EpisodeFailed, EpisodeJob, LocalPool, chunks_of, make_backend  # noqa: F401 (EpisodeFailed: re-exported)
+from .backend_choice import make_backend
+from .backends import EpisodeFailed, EpisodeJob, LocalPool, chunks_of  # noqa: F401 (EpisodeFailed: re-exported)
 from .episode import run_episode, warm_up
 
 
@@ -84,7 +85,7 @@ def evaluate(planner_spec: str, planner_config: dict, env: EnvSpec, scenarios: l
         progress: show a tqdm bar on stderr (only when stderr is a terminal).
         scenario_source: ``{"kind": "frozen"}`` (default) or ``{"kind": "seed", "seed": S}``.
         repair: drop a truncated final row (original backed up) instead of refusing.
-        backend: ``"local"`` (a process pool), ``"ray"``, or a backend object (``backends.make_backend``),
+        backend: ``"local"`` (a process pool), ``"ray"``, or a backend object (``backend_choice.make_backend``),
             which the caller then closes (the sweep shares one across cells); a name is made and closed here.
 
     Raises:

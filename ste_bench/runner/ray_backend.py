@@ -1,6 +1,6 @@
 """The Ray backend of ``evaluate`` and ``sweep`` (``--backend ray``; the optional extra ``ray``).
 
-Imported only when ``--backend ray`` is asked for (``backends.make_backend``): ``import ste_bench`` and
+Imported only when ``--backend ray`` is asked for (``backend_choice.make_backend``): ``import ste_bench`` and
 the local backend never import ray.  The interface is ``backends``' (``map_chunks``, ``run_each``,
 ``describe``, ``close``).
 

@@ -8,9 +8,9 @@ import torch as th
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from ste_bench.agents.cig_rl import CIGRL, ETA_GRID
-from ste_bench.agents.common.curiosity import CuriosityModule, CuriosityTrainer
-from ste_bench.agents.common.curiosity_config import CuriosityConfig
+from ste_bench.agents.cig_rl.agent import CIGRL, ETA_GRID
+from ste_bench.agents.cig_rl.curiosity import CuriosityModule, CuriosityTrainer
+from ste_bench.agents.cig_rl.curiosity_config import CuriosityConfig
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.envs import load_env
 

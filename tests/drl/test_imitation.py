@@ -1,4 +1,4 @@
-"""The imitation arm of CIG-RL's study (``common/imitation.py``, variant ``imitate<w>``): off by
+"""The imitation arm of CIG-RL's study (``cig_rl/imitation.py``, variant ``imitate<w>``): off by
 default (a default model saves and trains as before); on, every stored transition carries the
 Infotaxis heading of its state, the warm-up acts with it, and the actor's loss pulls toward it."""
 
@@ -13,12 +13,12 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from ste_bench.agents.cig_rl import CIGRL, CIGRLConfig
-from ste_bench.agents.common.imitation import expert_heading, heading_to_action, imitation_loss
+from ste_bench.agents.cig_rl.imitation import expert_heading, heading_to_action, imitation_loss
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.baselines.infotaxis import Infotaxis
 from ste_bench.envs import load_env
 
-from .test_fast_learner import BATCH, _Box, build
+from .test_sac_learner import BATCH, _Box, build
 
 SPEC = load_env("env1").replace(n_particles=150, max_steps=12)
 
@@ -103,17 +103,8 @@ def test_expert_heading_is_infotaxis_on_the_training_env():
     assert expert_heading(env, Infotaxis(), rng_a) == planner.act(env.planner_observation())
 
 
-def test_the_reference_learner_refuses_the_imitation_arm():
-    model = build(n=300)
-    model.imitation_weight = 1.0
-    model.attach_curiosity()
-    model.fast_learner = False
-    with pytest.raises(ValueError, match="fast learner"):
-        model.train(1, BATCH)
-
-
 def test_imitation_needs_one_training_env():
-    from ste_bench.agents.common.sac_curiosity import CuriositySAC
+    from ste_bench.agents.cig_rl.sac import CuriositySAC
 
     with pytest.raises(ValueError, match="one training env"):
         CuriositySAC("MlpPolicy", DummyVecEnv([_Box, _Box]), imitation_weight=1.0, learning_starts=0,
@@ -134,7 +125,7 @@ def test_an_interrupted_imitation_training_resumes_with_its_labels(tmp_path):
     profile = dataclasses.replace(get_profile("smoke"), total_steps=300, checkpoint_every=100, learning_starts=50)
     planner = CIGRL(variant="imitate1")
     interrupt_after(planner, 250)
-    with pytest.raises(Interrupted):
+    with pytest.raises(Interrupted, match="stand-in kill at training env step 251"):
         train(planner, SPEC, profile, seed=3, out_root=tmp_path, progress=False)
     directory = next((tmp_path / "train").rglob(ckpt.MANIFEST_NAME)).parent
     with open(directory / ckpt.BUFFER_NAME, "rb") as f:

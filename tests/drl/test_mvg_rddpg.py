@@ -13,13 +13,13 @@ import math
 import numpy as np
 import pytest
 
-from ste_bench.agents import mvg_rddpg
 from ste_bench.agents.cig_rl import CIGRL
 from ste_bench.agents.common import checkpoint as ckpt
 from ste_bench.agents.common import env as env_module
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.common.training import train
-from ste_bench.agents.mvg_rddpg import MVGRDDPG, MVGEncoder, MVGRDDPGConfig
+from ste_bench.agents.mvg_rddpg import agent as mvg_rddpg
+from ste_bench.agents.mvg_rddpg.agent import MVGRDDPG, MVGEncoder, MVGRDDPGConfig
 from ste_bench.belief.view import BeliefView
 from ste_bench.envs import load_env
 from ste_bench.runner.episode import make_task, run_episode
@@ -122,7 +122,7 @@ def test_mvg_rddpg_trains_saves_loads_acts_and_passes_the_contract(trained, tmp_
     assert m["agent"] == "mvg_rddpg" and m["status"] == "complete" and m["env_steps"] == SMOKE.total_steps
     assert m["grad_steps"] == (SMOKE.total_steps - SMOKE.learning_starts) // 4 and m["agent_config"]["gru_hidden"] == 8
     planner = MVGRDDPG(checkpoint=trained)
-    from ste_bench.agents.common.recurrent import RecurrentDDPG
+    from ste_bench.agents.mvg_rddpg.recurrent import RecurrentDDPG
 
     assert planner.model_class is RecurrentDDPG and planner.policy.observation_space.shape == (28,)
     assert planner.cfg.net_arch == (16,) and planner.policy.actor.hidden_size == 8
@@ -189,7 +189,7 @@ def test_training_resumes_and_a_folder_bound_to_another_config_is_refused_untouc
                                   n_particles=150, batch_size=8)
     planner = _small()
     interrupt_after(planner, 60)
-    with pytest.raises(Interrupted):
+    with pytest.raises(Interrupted, match="stand-in kill at training env step 61"):
         train(planner, ENV, profile, seed=1, out_root=tmp_path, progress=False)
     directory = next((tmp_path / "train").rglob(ckpt.MANIFEST_NAME)).parent
     m = json.loads((directory / ckpt.MANIFEST_NAME).read_text())

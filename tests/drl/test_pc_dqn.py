@@ -12,10 +12,10 @@ import pytest
 
 from ste_bench.agents.cig_rl import CIGRL
 from ste_bench.agents.common import checkpoint as ckpt
-from ste_bench.agents.common.dbscan import dbscan
 from ste_bench.agents.common.encoders import DBSCANEncoder, make_encoder
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.pc_dqn import PCDQN, PCDQNConfig
+from ste_bench.belief.dbscan import dbscan
 from ste_bench.belief.view import BeliefView
 from ste_bench.envs import load_env
 from ste_bench.runner.episode import make_task
@@ -92,8 +92,11 @@ def test_weights_enter_as_posterior_mass():
 
 
 def test_the_encoder_refuses_bad_settings():
-    for kwargs in ({"n_clusters": 0}, {"eps": 0.0}, {"eps": math.nan}, {"min_samples": -1.0}):
-        with pytest.raises(ValueError):
+    for kwargs, message in (({"n_clusters": 0}, "n_clusters=0 must be an integer >= 1"),
+                            ({"eps": 0.0}, r"eps=0\.0 must be a finite number > 0"),
+                            ({"eps": math.nan}, "eps=nan must be a finite number > 0"),
+                            ({"min_samples": -1.0}, r"min_samples=-1\.0 must be a finite number > 0")):
+        with pytest.raises(ValueError, match=message):
             DBSCANEncoder(**kwargs)
 
 

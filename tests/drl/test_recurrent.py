@@ -1,4 +1,4 @@
-"""The recurrent DDPG pieces (ste_bench.agents.common.recurrent), each on its own: the sequence replay
+"""The recurrent DDPG pieces (ste_bench.agents.mvg_rddpg.recurrent), each on its own: the sequence replay
 buffer never crosses an episode boundary, the GRU actor's step-by-step use equals its sequence use, the
 rollout resets the hidden state at each episode and stores the one it acted with, the learner moves the
 networks on masked windows, and a model saves and loads with its optimisers and generator."""
@@ -12,7 +12,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from ste_bench.agents.common.recurrent import (
+from ste_bench.agents.mvg_rddpg.recurrent import (
     GRUActor,
     GRUCritic,
     RecurrentDDPG,
@@ -53,6 +53,7 @@ def test_windows_never_cross_an_episode_boundary_also_after_the_ring_wraps():
     obs, mask = b.observations.numpy() * 1000, b.mask.numpy()[..., 0]
     assert obs.shape == (400, 5, 3) and b.hidden_in.shape == (1, 400, 2)
     assert (mask[:, 0] == 1).all() and (np.diff(mask, axis=1) <= 0).all(), "the mask is a prefix of ones"
+    n_cut = 0
     for w in range(400):
         kept = obs[w, mask[w] == 1]
         g, ep, k = kept[:, 0].round(), kept[:, 1].round(), kept[:, 2].round()
@@ -63,7 +64,9 @@ def test_windows_never_cross_an_episode_boundary_also_after_the_ring_wraps():
         if cut < 5:  # a cut window ends at its episode's last step, or at the newest step
             lengths = [7, 3, 12, 1, 9, 15, 6]
             assert k[-1] == lengths[int(ep[0])] - 1 or g[-1] == total - 1
+            n_cut += 1
         assert b.hidden_in[0, w, 0] == g[0] and b.hidden_out[0, w, 0] == g[0] + 1, "the start's stored state"
+    assert 0 < n_cut < 400, f"both cut and full windows are checked ({n_cut} of 400 cut)"
     # Terminal = done and not a timeout: episode 4 ended by its step limit, episode 2 terminated.
     term = b.terminals.numpy()[..., 0]
     timeout = (obs[..., 1].round() == 4) & (obs[..., 2].round() == 8) & (mask == 1)

@@ -16,10 +16,10 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from ste_bench import provenance
 from ste_bench.agents.cig_rl import CIGRL, CIGRLConfig
+from ste_bench.agents.cig_rl.curiosity import CuriosityModule, CuriosityTrainer
+from ste_bench.agents.cig_rl.curiosity_config import CuriosityConfig
 from ste_bench.agents.common.checkpoint import results_label
 from ste_bench.agents.common.configs import config_from_dict, merge_overrides
-from ste_bench.agents.common.curiosity import CuriosityModule, CuriosityTrainer
-from ste_bench.agents.common.curiosity_config import CuriosityConfig
 from ste_bench.agents.common.encoders import GMMBeliefEncoder, GMMFeatures
 from ste_bench.agents.common.env import STEEnv
 from ste_bench.agents.common.profiles import get_profile
@@ -96,8 +96,7 @@ def test_a_default_config_records_exactly_the_keys_of_the_committed_manifests():
     cfg = provenance.jsonable(CIGRL().config_dict())
     assert not {"gmm_features", "target_entropy", "ent_coef_init"} & set(cfg)
     assert "scale" not in cfg["reward"] and "inverse_target" not in cfg["curiosity"]
-    if COMMITTED.exists():
-        assert cfg == json.loads((COMMITTED / "manifest.json").read_text())["agent_config"]
+    assert cfg == json.loads((COMMITTED / "manifest.json").read_text())["agent_config"]  # committed: must exist
     # A manifest without the new keys rebuilds the default config; one with them rebuilds the arm.
     assert config_from_dict(CIGRLConfig, cfg) == CIGRLConfig()
     for variant in ("log_std+prev_move", "curiosity_fixed+reward_x0.1", "target_ent_-2+ent_init0.1"):
@@ -114,7 +113,6 @@ def test_default_sb3_arguments_are_those_of_before():
     assert keys == {f"{net}.{layer}" for net in ("features", "forward_model", "inverse_model.0") for layer in layers}
 
 
-@pytest.mark.skipif(not COMMITTED.exists(), reason="no committed checkpoint")
 def test_a_committed_checkpoint_still_loads_and_acts():
     planner = CIGRL(checkpoint=COMMITTED)
     assert planner.cfg == CIGRLConfig() and planner.make_encoder().dim == 26
@@ -322,7 +320,7 @@ def test_composed_variants_merge_in_order_and_name_folders_and_labels():
 
 @pytest.mark.parametrize("variant", ["log_std+nope", "log_std++relative", "reward_xabc", "target_ent_nan", "ent_init0"])
 def test_a_bad_composed_or_parametric_variant_is_one_line_and_makes_no_folder(variant, tmp_path, capsys):
-    with pytest.raises(ValueError) as info:
+    with pytest.raises(ValueError, match="cig_rl variant .*choose one of default, ") as info:
         CIGRL(variant=variant)
     msg = str(info.value)
     assert repr(variant) in msg and "choose one of default, " in msg and "reward_x<x>" in msg and "\n" not in msg

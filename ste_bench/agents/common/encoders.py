@@ -19,10 +19,10 @@ from typing import ClassVar
 import numpy as np
 
 from ..._arrays import readonly_view
+from ...belief.dbscan import dbscan
 from ...belief.gmm import GMMFit, fit_weighted_gmm, gmm_state_vector
 from ...belief.view import BeliefView
 from ...planner import Task
-from .dbscan import dbscan
 
 
 class BeliefEncoder(abc.ABC):
@@ -252,7 +252,7 @@ class DBSCANEncoder(BeliefEncoder):
     clusters of the particle positions.
 
     Clustering: the particles' (x, y), normalised over the area (x / Lx, y / Ly; q is not clustered:
-    the policy moves in the plane), by ``common.dbscan`` with radius ``eps`` and sample weights
+    the policy moves in the plane), by ``belief.dbscan`` with radius ``eps`` and sample weights
     N w_i (N particles, w_i the filter's normalised weights).  So a particle counts by its posterior
     weight, and a point is core when the posterior mass within eps is at least ``min_samples`` / N:
     just after a resampling every weight is 1 / N (N w_i = 1) and this is plain DBSCAN over the

@@ -27,7 +27,7 @@ What the base does, once for every agent:
   config is checked (``configs.check_config`` and the dataclasses' own ``__post_init__``) before
   anything is built, so an unknown variant or a value like ``eta_nan`` is one ValueError that names the
   variant and lists the choices, and no training folder is made.
-* **Training** (the ``Trainer`` protocol that ``training.train`` calls): ``name``, ``variant``,
+* **Training** (``training.Trainer``, the protocol that ``training.train`` calls): ``name``, ``variant``,
   ``config_dict()``, ``make_env(env_spec, seed)`` (``STEEnv`` with the config's encoder, reward and
   action set), ``build_model`` (the agent's) and ``model_class``; ``learn`` runs it under a profile.
 * **Evaluation**: ``checkpoint=`` loads a training folder (or its model.zip): the manifest must belong
@@ -61,7 +61,7 @@ from __future__ import annotations
 import abc
 import importlib
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar, Protocol
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -73,7 +73,6 @@ from .configs import apply_overrides, check_config, config_from_dict, config_to_
 from .rewards import RewardConfig
 
 if TYPE_CHECKING:
-    import gymnasium as gym
     from stable_baselines3.common.base_class import BaseAlgorithm
     from stable_baselines3.common.policies import BasePolicy
     from stable_baselines3.common.vec_env import VecEnv
@@ -81,37 +80,6 @@ if TYPE_CHECKING:
     from ...envs import EnvSpec
     from .env import STEEnv
     from .profiles import TrainingProfile
-
-
-class Trainer(Protocol):
-    """What ``training.train`` needs of an agent (``SB3Planner`` provides all of it but ``build_model``)."""
-
-    @property
-    def name(self) -> str:
-        """Agent name: the manifest's ``agent`` and a training-folder component."""
-        ...
-
-    @property
-    def variant(self) -> str:
-        """Variant name: a training-folder component (``<agent>__<variant>``)."""
-        ...
-
-    def config_dict(self) -> dict:
-        """The checked config as plain data (stored in the manifest; a folder is bound to it)."""
-        ...
-
-    def make_env(self, env_spec: EnvSpec, seed: int) -> gym.Env:
-        """The training env; its ``unwrapped`` has ``train_seed`` and ``episode_index`` (``STEEnv``)."""
-        ...
-
-    def build_model(self, vec_env: VecEnv, profile: TrainingProfile, seed: int) -> BaseAlgorithm:
-        """A fresh SB3 algorithm on ``vec_env`` with the profile's buffer, batch and warm-up."""
-        ...
-
-    @property
-    def model_class(self) -> type[BaseAlgorithm]:
-        """The SB3 class whose ``load`` reads the checkpoints ``build_model``'s models write."""
-        ...
 
 
 class SB3Planner(LearnedPlanner):
@@ -294,18 +262,17 @@ class SB3Planner(LearnedPlanner):
         return train(self, load_env(env_name), get_profile(profile), seed, out_dir, progress=progress)
 
     # ---- evaluation ---------------------------------------------------------------------------
+    def checkpoint_objects(self) -> dict[str, Any]:
+        """Entries of a checkpoint's saved data that loading takes from code instead of unpickling them
+        (SB3's ``custom_objects``): the model class's own classes (``checkpoint_classes``, e.g. its
+        replay buffer: named by module path in the file, so a module move would break every older
+        checkpoint) and, for an agent that overrides this, config objects it rebuilds from the
+        manifest's config.  Called after ``cfg`` is the manifest's."""
+        return dict(getattr(self.model_class, "checkpoint_classes", {}))
+
     def _load_checkpoint(self, checkpoint: str | Path) -> None:
         directory = resolve_checkpoint(checkpoint)
         manifest = verified_manifest(directory, self.name)
-        try:
-            model = self.model_class.load(directory / MODEL_NAME, device="cpu")
-        except Exception as err:  # SB3 raises many types for a damaged zip
-            raise CheckpointError(f"{directory}/{MODEL_NAME} cannot be loaded ({type(err).__name__}: {err}); "
-                                  "retrain it with `ste-bench train`") from None
-        # Parallelism is across episodes (one process per core), never inside one forward pass.
-        import torch
-
-        torch.set_num_threads(1)
         try:
             cfg = config_from_dict(self.config_class, manifest["agent_config"])
             check_config(cfg)
@@ -314,6 +281,16 @@ class SB3Planner(LearnedPlanner):
             raise CheckpointError(f"{directory}/{MANIFEST_NAME} has no usable {self.name} config ({err}); it was "
                                   "written by an incompatible ste-bench version: retrain it") from None
         self.cfg, self.variant = cfg, variant
+        try:
+            model = self.model_class.load(directory / MODEL_NAME, device="cpu",
+                                          custom_objects=self.checkpoint_objects())
+        except Exception as err:  # SB3 raises many types for a damaged zip
+            raise CheckpointError(f"{directory}/{MODEL_NAME} cannot be loaded ({type(err).__name__}: {err}); "
+                                  "retrain it with `ste-bench train`") from None
+        # Parallelism is across episodes (one process per core), never inside one forward pass.
+        import torch
+
+        torch.set_num_threads(1)
         self.manifest = manifest
         self.checkpoint = str(directory)
         expected = self.make_encoder().dim
@@ -445,4 +422,4 @@ class SB3Planner(LearnedPlanner):
         return cls(checkpoint=str(path))
 
 
-__all__ = ["SB3Planner", "Trainer"]
+__all__ = ["SB3Planner"]

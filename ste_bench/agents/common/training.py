@@ -19,7 +19,7 @@ import math
 import sys
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Protocol
 
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
@@ -40,10 +40,47 @@ from .checkpoint import (
 from .profiles import TrainingProfile
 
 if TYPE_CHECKING:
-    from .sb3_planner import Trainer
+    import gymnasium as gym
+    from stable_baselines3.common.base_class import BaseAlgorithm
+    from stable_baselines3.common.vec_env import VecEnv
 
 LOG_COLUMNS = ("episode", "env_steps", "grad_steps", "wall_s", "scenario_id", "return_e", "length", "success",
                "reason", "error_m", "r_a_mean", "fwd_loss", "inv_loss", "ent_coef")
+
+
+class Trainer(Protocol):
+    """What ``training.train`` needs of an agent (``SB3Planner`` provides all of it but ``build_model``)."""
+
+    @property
+    def name(self) -> str:
+        """Agent name: the manifest's ``agent`` and a training-folder component."""
+        ...
+
+    @property
+    def variant(self) -> str:
+        """Variant name: a training-folder component (``<agent>__<variant>``)."""
+        ...
+
+    def config_dict(self) -> dict:
+        """The checked config as plain data (stored in the manifest; a folder is bound to it)."""
+        ...
+
+    def make_env(self, env_spec: EnvSpec, seed: int) -> gym.Env:
+        """The training env; its ``unwrapped`` has ``train_seed`` and ``episode_index`` (``STEEnv``)."""
+        ...
+
+    def build_model(self, vec_env: VecEnv, profile: TrainingProfile, seed: int) -> BaseAlgorithm:
+        """A fresh SB3 algorithm on ``vec_env`` with the profile's buffer, batch and warm-up."""
+        ...
+
+    @property
+    def model_class(self) -> type[BaseAlgorithm]:
+        """The SB3 class whose ``load`` reads the checkpoints ``build_model``'s models write."""
+        ...
+
+    def checkpoint_objects(self) -> dict[str, Any]:
+        """SB3 ``custom_objects`` for loading this agent's checkpoints (``SB3Planner.checkpoint_objects``)."""
+        ...
 
 
 def training_dir(out_root: str | Path, env_name: str, agent_name: str, variant: str, profile: str, seed: int) -> Path:
@@ -170,7 +207,7 @@ def train(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int, o
           progress: bool = True) -> Path:
     """Train (or resume) ``trainer`` on ``env`` under ``profile``; returns the training folder.
 
-    ``trainer`` is a ``sb3_planner.Trainer``: ``name``, ``variant``, ``config_dict()``,
+    ``trainer`` is a ``Trainer``: ``name``, ``variant``, ``config_dict()``,
     ``make_env(env_spec, seed)`` (a gymnasium env whose ``unwrapped`` has ``train_seed`` /
     ``episode_index``), ``build_model(vec_env, profile, seed)`` and ``model_class`` (for loading).
     Everything that can be refused (the config, the seed, a folder bound to another config, the env
@@ -209,7 +246,8 @@ def train(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int, o
         provenance.write_json_atomic(directory / MANIFEST_NAME, manifest)
     else:
         try:
-            model = trainer.model_class.load(directory / MODEL_NAME, device="cpu")
+            model = trainer.model_class.load(directory / MODEL_NAME, device="cpu",
+                                             custom_objects=trainer.checkpoint_objects())
         except Exception as err:  # SB3 raises many types for a damaged zip
             raise CheckpointError(f"{directory}/{MODEL_NAME} cannot be loaded ({type(err).__name__}: {err}); "
                                   "delete the folder to retrain from scratch") from None

@@ -1,6 +1,6 @@
 """Sweep specs: every table cell (planner, variant, env, profile, seeds) in one TOML file.
 
-``ste-bench sweep --spec FILE`` (``runner/sweep.py``) reads one of these, trains what is missing and
+``ste-bench sweep --spec FILE`` (``sweep/``) reads one of these, trains what is missing and
 evaluates what is stale.  ``paper_tables/specs/paper.toml`` lists the paper's tables;
 ``paper_tables/specs/smoke.toml`` is a small one for tests.  The format::
 

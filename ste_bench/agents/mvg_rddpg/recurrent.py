@@ -1,7 +1,7 @@
 """Recurrent DDPG on stable-baselines3's pieces: a sequence replay buffer, GRU actor and critic, the learner.
 
 stable-baselines3 has no recurrent off-policy algorithm.  This module adds one for MVG-RDDPG
-(``agents/mvg_rddpg.py``), built on SB3's ``OffPolicyAlgorithm`` (the learn loop, ``num_timesteps``,
+(``agents/mvg_rddpg/agent.py``), built on SB3's ``OffPolicyAlgorithm`` (the learn loop, ``num_timesteps``,
 callbacks, ``save`` / ``load``, replay-buffer pickling, so ``training.train`` needs no change), its
 ``ReplayBuffer`` (storage, timeouts, pickling) and ``BasePolicy``, and on torch's ``nn.GRU``.
 
@@ -43,7 +43,7 @@ Everything is deterministic under a seed: the exploration noise and the window d
 from __future__ import annotations
 
 import copy
-from typing import Any, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 import torch as th
@@ -344,6 +344,10 @@ class RecurrentDDPG(OffPolicyAlgorithm):
     """
 
     policy_aliases = {"GRUPolicy": RecurrentDDPGPolicy}  # noqa: RUF012 (SB3's class attribute)
+    #: Classes a file of this model names by module path; loading takes them from here (SB3's
+    #: ``custom_objects``, ``SB3Planner.checkpoint_objects``), so a checkpoint outlives a module move.
+    checkpoint_classes: ClassVar[dict] = {"policy_class": RecurrentDDPGPolicy,
+                                          "replay_buffer_class": SequenceReplayBuffer}
 
     def __init__(self, policy: str | type[RecurrentDDPGPolicy] = "GRUPolicy", env=None,
                  learning_rate: float = 1e-4, actor_learning_rate: float = 1e-5, buffer_size: int = 100_000,

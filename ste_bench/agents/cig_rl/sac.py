@@ -15,22 +15,21 @@ SAC gradient step passes through (``SAC.train`` draws each minibatch with ``repl
 
 Curiosity off (``CuriosityConfig(enabled=False)``) leaves plain SAC.
 
-``CuriositySAC.train`` is a leaner copy of ``SAC.train`` that computes the same numbers (bit-identical
-losses and parameters on fixed batches, ``.zip`` files interchangeable: tests/drl/test_fast_learner.py);
-``fast_learner = False`` on a model (never saved) runs SB3's own.  The hook computes r_a and the
-curiosity update from one forward pass.
+The update is SB3's ``SAC.train``, not a copy of it: the curiosity hook computes r_a and the curiosity
+update from one forward pass on the batch SAC draws, and the labelled imitation variant adds its term
+through a step pre-hook of the actor's optimiser (``_imitation_pre_step``).  The rollout action skips
+``policy.predict``'s mode switches (``_sample_action``, the same draw bit for bit).
 """
 
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 import torch as th
 from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
-from stable_baselines3.common.utils import polyak_update
-from torch.nn import functional as F
 
 from .curiosity import CuriosityModule, CuriosityTrainer
 from .curiosity_config import CuriosityConfig
@@ -42,7 +41,7 @@ class CuriosityReplayBuffer(ReplayBuffer):
     reward) -> reward`` before a transition is stored, and ``on_sample(samples) -> samples`` after a
     minibatch is drawn.  Hooks are not pickled (``save_replay_buffer`` writes the data only).
 
-    For the imitation arm (``common/imitation.py``; one env only) it also keeps an expert heading per
+    For the imitation arm (``cig_rl/imitation.py``; one env only) it also keeps an expert heading per
     stored transition: ``enable_expert_labels()`` allocates ``expert_headings`` (buffer_size,) float32,
     NaN where none; ``add`` stores ``pending_expert_heading`` beside the transition; every ``sample``
     remembers its rows in ``last_batch_inds`` (``expert_headings[last_batch_inds]`` are the batch's
@@ -55,6 +54,7 @@ class CuriosityReplayBuffer(ReplayBuffer):
         self.expert_headings: np.ndarray | None = None
         self.pending_expert_heading = float("nan")
         self.last_batch_inds: np.ndarray | None = None
+        self.last_samples = None
 
     def enable_expert_labels(self) -> None:
         """Allocate the expert-heading column (kept when it exists already, e.g. a loaded buffer)."""
@@ -74,7 +74,10 @@ class CuriosityReplayBuffer(ReplayBuffer):
 
     def sample(self, batch_size: int, env=None):
         samples = super().sample(batch_size, env=env)
-        return self.on_sample(samples) if self.on_sample is not None else samples
+        if self.on_sample is not None:
+            samples = self.on_sample(samples)
+        self.last_samples = samples  # the minibatch SAC's update is on (the imitation term reads it)
+        return samples
 
     def _get_samples(self, batch_inds, env=None):
         self.last_batch_inds = batch_inds
@@ -82,7 +85,7 @@ class CuriosityReplayBuffer(ReplayBuffer):
 
     def __getstate__(self):
         state = self.__dict__.copy()
-        state["on_add"] = state["on_sample"] = None
+        state["on_add"] = state["on_sample"] = state["last_samples"] = None
         return state
 
 
@@ -93,20 +96,19 @@ class CuriositySAC(SAC):
     Args:
         curiosity: the module's config (default: CIG-RL's, Table II).
         belief_dim: length of the belief part of an observation (the last 2 values are the position).
-        imitation_weight: w of the imitation arm (``common/imitation.py``); 0 (default) is plain CIG-RL.
+        imitation_weight: w of the imitation arm (``cig_rl/imitation.py``); 0 (default) is plain CIG-RL.
         Every other argument goes to ``stable_baselines3.SAC``.
 
     Attributes:
         curiosity_stats: running sums since the last ``pop_curiosity_stats`` (r_a, L_fwd, L_inv, batches).
     """
 
-    #: True: ``train`` is this class's leaner copy of ``SAC.train`` (same losses, same order, same
-    #: random draws, same parameters after every step; tests/drl/test_fast_learner.py); False: SB3's.
-    #: Never written into ``.zip`` files (excluded from saving): they stay interchangeable.
-    fast_learner: bool = True
-    #: The imitation arm's weight w (``common/imitation.py``); 0 = off (plain CIG-RL).  A class
+    #: The imitation arm's weight w (``cig_rl/imitation.py``); 0 = off (plain CIG-RL).  A class
     #: attribute too, so a checkpoint saved before the arm existed loads with it off.
     imitation_weight: float = 0.0
+    #: Classes a file of this model names by module path; loading takes them from here (SB3's
+    #: ``custom_objects``, ``SB3Planner.checkpoint_objects``), so a checkpoint outlives a module move.
+    checkpoint_classes: ClassVar[dict] = {"replay_buffer_class": CuriosityReplayBuffer}
 
     def __init__(self, policy="MlpPolicy", env=None, *, curiosity: CuriosityConfig | None = None,
                  belief_dim: int | None = None, imitation_weight: float = 0.0, **kwargs):
@@ -117,7 +119,6 @@ class CuriositySAC(SAC):
         if imitation_weight > 0:  # set only when on: a default model's saved data is what it was
             self.imitation_weight = float(imitation_weight)
         self._expert = None
-        self._fast_cache = None
         kwargs.setdefault("replay_buffer_class", CuriosityReplayBuffer)
         super().__init__(policy, env, **kwargs)
 
@@ -131,6 +132,7 @@ class CuriositySAC(SAC):
         self._curiosity_trainer = CuriosityTrainer(self.curiosity, self.curiosity_cfg)
         self.curiosity_optimizer = self._curiosity_trainer.optimizer
         self.curiosity_stats = {"r_a": 0.0, "fwd": 0.0, "inv": 0.0, "batches": 0}
+        self._imitation_hook = self.actor.optimizer.register_step_pre_hook(self._imitation_pre_step)
         self.attach_curiosity()
 
     def attach_curiosity(self) -> None:
@@ -155,128 +157,28 @@ class CuriositySAC(SAC):
         return [*state_dicts, "curiosity", "curiosity_optimizer"], variables
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_curiosity_trainer", "_fast_cache", "fast_learner",
-                "_lean_cache", "_expert"]
+        return [*super()._excluded_save_params(), "_curiosity_trainer", "_imitation_hook", "_lean_cache",
+                "_expert"]
 
-    # ---- the learner ----------------------------------------------------------------------------
-    def _learner_lists(self):
-        """Parameter lists the fast learner reuses across steps (rebuilt when the networks change)."""
-        c = self._fast_cache
-        if c is None or c[0] is not self.critic or c[1] is not self.actor or c[2] is not self.critic_target:
-            critic, target = list(self.critic.parameters()), list(self.critic_target.parameters())
-            if len(critic) != len(target) or any(a.shape != b.shape for a, b in zip(critic, target, strict=True)):
-                raise ValueError("critic and critic_target parameters do not match")
-            c = self._fast_cache = (self.critic, self.actor, self.critic_target,
-                                    list(self.actor.parameters()), critic, target)
-        return c[3:]
-
-    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        """``SAC.train`` (stable-baselines3 2.x) with the same computation and fewer overheads.
-
-        Same losses (entropy coefficient, critic, actor), in the same order, with the same random
-        draws (one ``rsample`` on s_t, then one on s_{t+1}) and the same optimiser steps.  What differs:
-        the actor's backward stops at the actor's parameters (``backward(inputs=...)``: SB3 also fills
-        the critics' ``.grad``, which its next ``zero_grad`` discards); the Polyak update runs as two
-        ``_foreach`` ops over parameter lists built once; ``zero_grad`` is a plain loop setting
-        ``.grad = None`` (what torch's does, without its profiler/dynamo wrappers); Adam runs its
-        multi-tensor kernels; ``set_training_mode(True)`` is skipped when already in training mode;
-        the losses are read (``.item()``) once per call instead of once per step.
-        ``fast_learner = False`` falls back to SB3's ``train``.
-        """
-        if not self.fast_learner:
-            if self.imitation_weight > 0:
-                raise ValueError("the imitation arm needs the fast learner (SB3's SAC.train has no imitation loss)")
-            return super().train(gradient_steps, batch_size)
-        if not (self.policy.training and self.actor.training and self.critic.training):
-            self.policy.set_training_mode(True)
-        optimizers = [self.actor.optimizer, self.critic.optimizer]
-        if self.ent_coef_optimizer is not None:
-            optimizers += [self.ent_coef_optimizer]
-        self._update_learning_rate(optimizers)
-        # Adam's multi-tensor ("foreach") kernels for this call only: the same arithmetic as the
-        # per-tensor loop torch picks on CPU (bit-identical, tested), fewer dispatches.  Restored
-        # afterwards, so saved optimiser states are unchanged.
-        groups = [g for o in (*optimizers, getattr(self, "curiosity_optimizer", None)) if o is not None
-                  for g in o.param_groups if g.get("foreach") is None and not g.get("fused")]
-        for g in groups:
-            g["foreach"] = True
-        try:
-            self._fast_train(gradient_steps, batch_size)
-        finally:
-            for g in groups:
-                g["foreach"] = None
-
-    def _fast_train(self, gradient_steps: int, batch_size: int) -> None:
-        actor_params, critic_params, target_params = self._learner_lists()
-        learn_ent = self.ent_coef_optimizer is not None and self.log_ent_coef is not None
-        ent_coef_losses, ent_coefs, actor_losses, critic_losses, imitation_losses = [], [], [], [], []
-
-        for gradient_step in range(gradient_steps):
-            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
-            discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
-            if self.use_sde:
-                self.actor.reset_noise()
-            actions_pi, log_prob = self.actor.action_log_prob(replay_data.observations)
-            log_prob = log_prob.reshape(-1, 1)
-
-            if learn_ent:
-                ent_coef = th.exp(self.log_ent_coef.detach())
-                ent_coef_loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
-                ent_coef_losses.append(ent_coef_loss.detach())
-                self.log_ent_coef.grad = None  # = ent_coef_optimizer.zero_grad() (set_to_none)
-                ent_coef_loss.backward()
-                self.ent_coef_optimizer.step()
-            else:
-                ent_coef = self.ent_coef_tensor
-            ent_coefs.append(ent_coef)
-
-            with th.no_grad():
-                next_actions, next_log_prob = self.actor.action_log_prob(replay_data.next_observations)
-                next_q_values = th.cat(self.critic_target(replay_data.next_observations, next_actions), dim=1)
-                next_q_values, _ = th.min(next_q_values, dim=1, keepdim=True)
-                next_q_values = next_q_values - ent_coef * next_log_prob.reshape(-1, 1)
-                target_q_values = replay_data.rewards + (1 - replay_data.dones) * discounts * next_q_values
-
-            current_q_values = self.critic(replay_data.observations, replay_data.actions)
-            critic_loss = 0.5 * sum(F.mse_loss(current_q, target_q_values) for current_q in current_q_values)
-            critic_losses.append(critic_loss.detach())
-            for p in critic_params:  # = critic.optimizer.zero_grad() (set_to_none), without its wrappers
-                p.grad = None
-            critic_loss.backward()
-            self.critic.optimizer.step()
-
-            q_values_pi = th.cat(self.critic(replay_data.observations, actions_pi), dim=1)
-            min_qf_pi, _ = th.min(q_values_pi, dim=1, keepdim=True)
-            actor_loss = (ent_coef * log_prob - min_qf_pi).mean()
-            actor_losses.append(actor_loss.detach())
-            if self.imitation_weight > 0:  # common/imitation.py: w * mean|Q| * L_imit, Q's scale detached
-                buf = self.replay_buffer
-                labels = th.as_tensor(buf.expert_headings[buf.last_batch_inds], device=self.device)
-                l_imit = imitation_loss(actions_pi, labels)
-                imitation_losses.append(l_imit.detach())
-                actor_loss = actor_loss + self.imitation_weight * min_qf_pi.detach().abs().mean() * l_imit
-            for p in actor_params:
-                p.grad = None
-            actor_loss.backward(inputs=actor_params)
-            self.actor.optimizer.step()
-
-            if gradient_step % self.target_update_interval == 0:
-                with th.no_grad():
-                    th._foreach_mul_(target_params, 1 - self.tau)
-                    th._foreach_add_(target_params, critic_params, alpha=self.tau)
-                if self.batch_norm_stats:
-                    polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
-
-        self._n_updates += gradient_steps
-        mean = lambda xs: np.mean([x.item() for x in xs])  # noqa: E731  (SB3 logs means of floats)
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/ent_coef", mean(ent_coefs))
-        self.logger.record("train/actor_loss", mean(actor_losses))
-        self.logger.record("train/critic_loss", mean(critic_losses))
-        if ent_coef_losses:
-            self.logger.record("train/ent_coef_loss", mean(ent_coef_losses))
-        if imitation_losses:
-            self.logger.record("train/imitation_loss", mean(imitation_losses))
+    # ---- the imitation arm's term in the actor's update ----------------------------------------
+    def _imitation_pre_step(self, optimizer, args, kwargs) -> None:
+        """``actor.optimizer``'s step pre-hook (torch's ``register_step_pre_hook``): with the imitation
+        arm on, adds the gradient of ``w * mean|Q(s, pi(s))| * L_imit`` (``imitation.py``; Q's scale
+        detached) on the minibatch SAC's ``train`` just drew, to the actor's gradients of SAC's own
+        loss, before the one Adam step takes both.  SB3's ``SAC.train`` runs unchanged: this is the one
+        place the arm enters the update.  a is a fresh reparameterised draw of the actor on s_t (SB3
+        keeps its own draw local to ``train``).  Off (w = 0, the default) it does nothing."""
+        if self.imitation_weight <= 0:
+            return
+        buf = self.replay_buffer
+        obs = buf.last_samples.observations
+        labels = th.as_tensor(buf.expert_headings[buf.last_batch_inds], device=self.device)
+        actions_pi, _ = self.actor.action_log_prob(obs)
+        l_imit = imitation_loss(actions_pi, labels)
+        with th.no_grad():
+            q_scale = th.min(th.cat(self.critic(obs, actions_pi), dim=1), dim=1).values.abs().mean()
+        (self.imitation_weight * q_scale * l_imit).backward(inputs=list(self.actor.parameters()))
+        self.logger.record("train/imitation_loss", float(l_imit.detach()))
 
     # ---- acting during training ----------------------------------------------------------------
     @property
@@ -301,8 +203,8 @@ class CuriositySAC(SAC):
         mode and ``train`` switches them back, twice per env step (a recursive walk each time), and
         re-checks the observation.  For a policy without mode-dependent layers the actor's output is
         the same in either mode, so the sampled action is the same, bit for bit, with the same random
-        draw (tested).  Anything else (random warm-up steps, action noise, other policies, or
-        ``fast_learner = False``) goes through SB3's own code.  With the imitation arm on, every call
+        draw (tested).  Anything else (random warm-up steps, action noise, other policies) goes
+        through SB3's own code.  With the imitation arm on, every call
         first labels the state with Infotaxis's heading, and a warm-up step takes that heading."""
         use_policy = not (self.num_timesteps < learning_starts and not (self.use_sde and self.use_sde_at_warmup))
         if self.imitation_weight > 0:
@@ -310,7 +212,7 @@ class CuriositySAC(SAC):
             if not use_policy:  # expert warm-up: the Infotaxis action instead of a uniform one
                 action = np.array([[heading_to_action(heading)]], dtype=np.float32)
                 return action, action
-        if not (self.fast_learner and use_policy and action_noise is None and isinstance(self._last_obs, np.ndarray)
+        if not (use_policy and action_noise is None and isinstance(self._last_obs, np.ndarray)
                 and self._lean_rollout):
             return super()._sample_action(learning_starts, action_noise, n_envs)
         obs = th.as_tensor(self._last_obs, device=self.device).float()
@@ -322,13 +224,13 @@ class CuriositySAC(SAC):
 
     def _label_expert_heading(self) -> float:
         """The Infotaxis heading on the training env's current state (the state of ``_last_obs``), set
-        as the buffer's pending label of the transition about to be stored (``common/imitation.py``).
+        as the buffer's pending label of the transition about to be stored (``cig_rl/imitation.py``).
         One training env only: the buffer's ``enable_expert_labels`` refuses more when the model is set up."""
         if getattr(self, "_expert", None) is None:  # built lazily: a loaded model has none yet
-            from ...baselines.infotaxis import Infotaxis
+            from ...registry import make_planner  # another planner: through the registry, never imported
 
             seq = np.random.SeedSequence(self.seed or 0, spawn_key=(0x1417,))
-            self._expert = (Infotaxis(), np.random.default_rng(seq))
+            self._expert = (make_planner("infotaxis"), np.random.default_rng(seq))
         expert, rng = self._expert
         heading = expert_heading(self.env.get_attr("unwrapped")[0], expert, rng)
         self.replay_buffer.pending_expert_heading = heading

@@ -33,7 +33,7 @@ import numpy as np
 if TYPE_CHECKING:
     import torch as th
 
-    from .env import STEEnv
+    from ..common.env import STEEnv
 
 
 def expert_heading(env: STEEnv, expert, rng: np.random.Generator) -> float:

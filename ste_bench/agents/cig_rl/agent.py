@@ -4,13 +4,13 @@ Method card (what the paper gives / what we chose):
 
 * **Learner**: SAC (Table II: FC 256 -> 64 for actor and critics, lr 3e-4, buffer 1e6, batch 256,
   gamma 0.99, automatic entropy tuning), stable-baselines3's, extended in
-  ``common/sac_curiosity.py``.  Not given, SB3 defaults kept: tau 0.005, one gradient step per
+  ``cig_rl/sac.py``.  Not given, SB3 defaults kept: tau 0.005, one gradient step per
   env step, target entropy -dim(A) = -1.
 * **State** (Eq. 14-15): 3-component weighted GMM over (x, y, q) + particle mean + agent position,
   normalised (``common/encoders.py``; we feed component stds rather than variances).
 * **Action**: heading a * pi, a in [-1, 1]; fixed 2 m step.
 * **Reward** (Eq. 16-20): ``common/rewards.py``; d in normalised units, evaluated after the move.
-* **Curiosity** (Sec. IV-B, IV-D): ``common/curiosity.py``; eta 5, eps 0.8, lr 5e-5, decoupled
+* **Curiosity** (Sec. IV-B, IV-D): ``cig_rl/curiosity.py``; eta 5, eps 0.8, lr 5e-5, decoupled
   sampling; latent size 32 and hidden width 64 are ours (not given).
 * **Training**: scenarios from the TRAIN branch; the env's own stop rule (the evaluation's
   convergence metric) and the training success radius (3 m).
@@ -37,7 +37,7 @@ and every committed checkpoint stay what they were, and each is recorded in a ma
 * ``ent_init<x>`` (``ent_init0.1``): SAC's initial entropy coefficient (``ent_coef="auto_<x>"``);
   ``target_ent_<x>`` (``target_ent_-2``): SAC's target entropy instead of -dim(A) = -1.
 * ``grad_every2`` (one gradient step every 2 env steps), ``grad2`` (2 gradient steps per env step).
-* ``imitate<w>`` (``imitate1``): imitation of Infotaxis (``common/imitation.py``: Infotaxis labels on
+* ``imitate<w>`` (``imitate1``): imitation of Infotaxis (``cig_rl/imitation.py``: Infotaxis labels on
   the learner's own states, an expert warm-up, an auxiliary actor loss of weight w).  **Not the
   paper's method**: a labelled variant that measures how far SAC is from what the state allows.
 * Any of these (and the ablations) compose with ``+``: ``--variant log_std+relative+reward_x0.1``
@@ -50,20 +50,46 @@ import math
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from .common.configs import check_learner_config
-from .common.curiosity_config import CuriosityConfig
-from .common.encoders import GMMFeatures
-from .common.rewards import RewardConfig
-from .common.sb3_planner import SB3Planner
+from ..common.configs import check_learner_config
+from ..common.encoders import GMMFeatures
+from ..common.rewards import RewardConfig
+from ..common.sb3_planner import SB3Planner
+from .curiosity_config import CuriosityConfig
 
 
 @dataclass(frozen=True)
 class CIGRLConfig:
     """Hyperparameters of CIG-RL (Table II unless noted).
 
-    Study arms (defaults = what was trained so far; ``RECORDED_WHEN_SET``: in manifests only when set):
+    The learner is SB3's SAC, extended in ``cig_rl/sac.py``.  The replay buffer size, batch size and
+    warm-up come from the training profile (``common/profiles.py``; Table II: buffer 1e6, batch 256),
+    not from this config.
 
     Attributes:
+        net_arch: hidden layer widths, input side first, of the actor and of each of the two critics
+            alike (SB3's ``net_arch`` list; Table II: FC 256 -> 64).
+        learning_rate: Adam learning rate of the actor, the critics and the entropy coefficient
+            (Table II: 3e-4); > 0.  The curiosity networks have their own, ``curiosity.lr``.
+        gamma: discount factor of the critics' TD target (Table II: 0.99); in (0, 1].
+        tau: Polyak coefficient of the soft target-critic update, theta' <- (1 - tau) theta' + tau theta
+            after every gradient step; in (0, 1].  SB3's default 0.005 (not in the paper).
+        train_freq: env steps between two training updates; >= 1.  SB3's default 1 (not in the paper);
+            the ``grad_every2`` arm sets 2.
+        gradient_steps: gradient steps per training update; >= 1.  SB3's default 1 (not in the paper);
+            the ``grad2`` arm sets 2.
+        encoder: belief encoder that makes the state (``encoders.ENCODERS``): ``"gmm"``, the weighted
+            GMM state of Eq. 14-15 (``encoders.GMMBeliefEncoder``: 26 inputs for L = 3); another
+            encoder is not the paper's state.
+        gmm_components: L, the number of GMM components fitted over theta = (x, y, q) (Sec. IV-A:
+            3); >= 1.
+        gmm_iters: EM iterations (at most this many M-steps) per decision, warm-started from the
+            previous step's fit; >= 1.  5 is ours (not in the paper).
+        curiosity: the curiosity module (``CuriosityConfig``: eta, eps and lr of Table II; Sec. IV-B,
+            IV-D, Eq. 21); ``enabled=False`` is the "w/o curiosity" ablations' setting.
+        reward: the pieces and constants of the extrinsic reward r_e (``RewardConfig``, Eq. 16-20).
+
+    Study arms (defaults = what was trained so far; ``RECORDED_WHEN_SET``: in manifests only when set):
+
         gmm_features: optional GMM state features (``encoders.GMMFeatures``: ``log_std``,
             ``relative``, ``prev_move``); all off is the state of Eq. 14-15.  Only with ``encoder="gmm"``.
         target_entropy: SAC's target entropy; None is SB3's ``"auto"``, -dim(A) = -1.  Why: -dim(A)
@@ -74,7 +100,7 @@ class CIGRLConfig:
             ``"auto"``).  Why: at 1 the entropy term is about the size of one step's extrinsic reward
             (around -1 to -2), so early training weighs exploration as much as the task until the
             tuned coefficient has come down.
-        imitation_weight: w of the imitation arm (``common/imitation.py``: Infotaxis labels on the
+        imitation_weight: w of the imitation arm (``cig_rl/imitation.py``: Infotaxis labels on the
             learner's states, an expert warm-up, an auxiliary actor loss w * mean|Q| * L_imit); 0 is
             off.  NOT the paper's method: a labelled variant that measures how far SAC is from what
             the state allows.
@@ -169,8 +195,12 @@ class CIGRL(SB3Planner):
         "target_ent": ("target_entropy",),
         "imitate<x>": ("imitation_weight",),
     }
-    model_path = "ste_bench.agents.common.sac_curiosity:CuriositySAC"
+    model_path = "ste_bench.agents.cig_rl.sac:CuriositySAC"
     cfg: CIGRLConfig
+
+    def checkpoint_objects(self) -> dict:
+        # The curiosity config is rebuilt from the manifest's config, not unpickled from the model file.
+        return {**super().checkpoint_objects(), "curiosity_cfg": self.cfg.curiosity}
 
     def build_model(self, vec_env, profile, seed: int):
         cfg = self.cfg

@@ -1,7 +1,7 @@
-"""CuriositySAC's learner (``CuriositySAC.train``, the fast path) computes what SB3's ``SAC.train``
-with the original two-pass curiosity hook computes: same losses, same parameters, same optimiser
-states after N gradient steps on the same replay contents and random draws; ``.zip`` files
-interchangeable both ways (issue 10, item 1)."""
+"""CuriositySAC's learner is SB3's ``SAC.train`` itself: the one-pass curiosity hook gives it the same
+numbers as the two-pass hook it replaced (same losses, parameters and optimiser states after N gradient
+steps on the same replay contents and random draws); its ``.zip`` files load in plain SB3; its rollout
+action is SB3's ``_sample_action``'s, bit for bit."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from ste_bench.agents.common.curiosity_config import CuriosityConfig
-from ste_bench.agents.common.sac_curiosity import CuriositySAC
+from ste_bench.agents.cig_rl.curiosity_config import CuriosityConfig
+from ste_bench.agents.cig_rl.sac import CuriosityReplayBuffer, CuriositySAC
 
 OBS, BELIEF, BATCH, N_STEPS = 26, 24, 256, 5
 LOSSES = ("train/actor_loss", "train/critic_loss", "train/ent_coef_loss", "train/ent_coef")
@@ -60,7 +60,6 @@ def build(seed=0, n=600, reference=False):
                                 rng.uniform(-1, 1, (1, 1)).astype(np.float32),
                                 rng.normal(size=1).astype(np.float32), np.array([rng.random() < 0.05]), [{}])
     if reference:
-        model.train = lambda gradient_steps, batch_size=64: SAC.train(model, gradient_steps, batch_size)
         model.replay_buffer.on_sample = _two_pass_on_sample(model)
     return model
 
@@ -91,49 +90,47 @@ def _max_rel(a, b):
     return max(float(((a[k] - b[k]).abs() / (b[k].abs() + 1e-6)).max()) for k in b)
 
 
-def test_fast_learner_matches_sb3_train_and_the_two_pass_curiosity_hook():
+def test_the_learner_is_sb3s_sac_train():
+    assert CuriositySAC.train is SAC.train
+
+
+def test_the_one_pass_curiosity_hook_gives_sb3s_train_the_two_pass_numbers():
     th.set_num_threads(1)
-    ref, fast = build(reference=True), build()
-    assert fast.fast_learner and type(fast).train is not SAC.train
-    losses_ref, losses_fast = _steps(ref), _steps(fast)
-    loss_diff = float(np.max(np.abs(losses_ref - losses_fast) / (np.abs(losses_ref) + 1e-6)))
-    sr, sf = _state(ref), _state(fast)
-    assert sr.keys() == sf.keys()
-    param_diff = _max_rel(sf, sr)
+    ref, ours = build(reference=True), build()
+    losses_ref, losses_ours = _steps(ref), _steps(ours)
+    loss_diff = float(np.max(np.abs(losses_ref - losses_ours) / (np.abs(losses_ref) + 1e-6)))
+    sr, so = _state(ref), _state(ours)
+    assert sr.keys() == so.keys()
+    param_diff = _max_rel(so, sr)
     print(f"max relative difference after {N_STEPS} steps: losses {loss_diff:.3g}, parameters {param_diff:.3g}")
     assert loss_diff <= 1e-6 and param_diff <= 1e-6
-    assert ref.curiosity_stats == fast.curiosity_stats
+    assert ref.curiosity_stats == ours.curiosity_stats
     # the parameters moved: the comparison is not between two untouched models
-    assert any(float((sf[k] - _state(build())[k]).abs().max()) > 0 for k in sf if k.startswith("policy."))
-    # optimiser hyperparameters saved unchanged (foreach is set for the call only)
-    for opt in (fast.actor.optimizer, fast.critic.optimizer, fast.curiosity_optimizer):
-        assert all(g["foreach"] is None for g in opt.param_groups)
+    assert any(float((so[k] - _state(build())[k]).abs().max()) > 0 for k in so if k.startswith("policy."))
 
 
-def test_zip_files_are_interchangeable_between_the_two_learners(tmp_path):
+def test_a_checkpoint_loads_without_unpickling_its_class_paths(tmp_path):
+    """The file names CuriosityReplayBuffer by module path; loading takes the class from
+    ``checkpoint_classes`` instead, so a file whose path no longer imports (a moved module) still loads."""
+    import json
+    import zipfile
+
     th.set_num_threads(1)
-    fast = build()
-    _steps(fast, 2)
-    fast.save(tmp_path / "fast.zip")
-    loaded = CuriositySAC.load(tmp_path / "fast.zip", device="cpu")
-    loaded.fast_learner = False  # continue with SB3's train from the fast learner's file
-    loaded.set_logger(configure(None, [""]))
-    loaded.replay_buffer = fast.replay_buffer
-    loaded.attach_curiosity()
-    cont_sb3 = _steps(loaded, 2)
-    loaded.save(tmp_path / "sb3.zip")
-    back = CuriositySAC.load(tmp_path / "sb3.zip", device="cpu")  # and back to the fast one
-    assert back.fast_learner and "fast_learner" not in back.__dict__
+    model = build()
+    _steps(model, 2)
+    model.save(tmp_path / "cig.zip")
+    with zipfile.ZipFile(tmp_path / "cig.zip") as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    data = json.loads(members["data"])
+    data["replay_buffer_class"][":serialized:"] = "bm90IGEgcGlja2xl"  # base64 of "not a pickle"
+    members["data"] = json.dumps(data).encode()
+    with zipfile.ZipFile(tmp_path / "moved.zip", "w") as z:
+        for name, raw in members.items():
+            z.writestr(name, raw)
+    loaded = CuriositySAC.load(tmp_path / "moved.zip", device="cpu", custom_objects=CuriositySAC.checkpoint_classes)
+    assert loaded.replay_buffer_class is CuriosityReplayBuffer
     obs = np.random.default_rng(0).random((4, OBS), dtype=np.float32)
-    np.testing.assert_array_equal(back.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
-    # the fast learner continuing from the same file takes the same steps as SB3's did
-    again = CuriositySAC.load(tmp_path / "fast.zip", device="cpu")
-    again.set_logger(configure(None, [""]))
-    again.replay_buffer = fast.replay_buffer
-    again.attach_curiosity()
-    np.testing.assert_allclose(_steps(again, 2), cont_sb3, rtol=1e-6)
-    sa, sl = _state(again), _state(loaded)
-    assert _max_rel(sa, sl) <= 1e-6
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
 
 
 def test_rollout_actions_equal_sb3s_sample_action_bit_for_bit():
@@ -149,6 +146,3 @@ def test_rollout_actions_equal_sb3s_sample_action_bit_for_bit():
         for a, b in zip(ours, theirs, strict=True):
             np.testing.assert_array_equal(a, b)
     assert model._lean_rollout
-    model.fast_learner = False  # SB3's path (and its eval-mode switch) when asked
-    model._sample_action(learning_starts=100)
-    assert not model.policy.training

@@ -7,7 +7,7 @@ mkpark2017/IROS_RDDPG-STE with the env mkpark2017/gym_ste_v2, read for facts, no
 details.  What they say, what we chose where they are silent or where our shared simulator differs, and
 why; "ours" marks what is not Park's.
 
-* **Learner** (``common/recurrent.py``; SB3 has no recurrent DDPG, so the sequence replay buffer, the
+* **Learner** (``mvg_rddpg/recurrent.py``; SB3 has no recurrent DDPG, so the sequence replay buffer, the
   GRU actor and critic and the learner are ours, on SB3's ``OffPolicyAlgorithm`` / ``ReplayBuffer`` /
   ``BasePolicy`` and torch's ``nn.GRU``).  Park: actor FC 256 -> FC 64 -> GRU 32 -> tanh; critic the
   same on (state, action) concatenated at the input; critic lr 1e-4, actor lr 1e-5 (Adam), gamma 0.95,
@@ -67,14 +67,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..belief.view import BeliefView
-from ..planner import Observation, Task
-from .common.encoders import BeliefEncoder, fit_belief_gmm
-from .common.rewards import RewardConfig
-from .common.sb3_planner import SB3Planner
+from ...belief.view import BeliefView
+from ...planner import Observation, Task
+from ..common.encoders import BeliefEncoder, fit_belief_gmm
+from ..common.rewards import RewardConfig
+from ..common.sb3_planner import SB3Planner
 
 if TYPE_CHECKING:
-    from ..envs import EnvSpec
+    from ...envs import EnvSpec
 
 
 @dataclass(frozen=True)
@@ -269,7 +269,7 @@ class MVGEncoder(BeliefEncoder):
 # ----------------------------------------------------------------------------------------- training env
 def _make_env_class():
     """``MVGEnv`` (defined on first use, so this module imports without gymnasium)."""
-    from .common.env import STEEnv
+    from ..common.env import STEEnv
 
     class MVGEnv(STEEnv):
         """The shared training env with Park's reward (``MVGReward``) and the readings fed to ``MVGEncoder``.
@@ -317,7 +317,7 @@ class MVGRDDPG(SB3Planner):
     config_class = MVGRDDPGConfig
     VARIANTS = {"default": {}, "wo_gru": {"recurrent": False}}
     PARAMETRIC_VARIANTS = {"seq": ("seq_len",)}
-    model_path = "ste_bench.agents.common.recurrent:RecurrentDDPG"
+    model_path = "ste_bench.agents.mvg_rddpg.recurrent:RecurrentDDPG"
     cfg: MVGRDDPGConfig
 
     def make_encoder(self) -> MVGEncoder:

@@ -71,7 +71,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..._jit import njit
+from .._jit import njit
 
 #: Most cells per axis (sparse grids key a cell by cx * 2^31 + cy in an int64).
 _MAX_CELLS = 2**30
