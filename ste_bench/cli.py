@@ -212,27 +212,26 @@ def _cmd_compare(args) -> int:
 
 
 def _checkpoint_config(args, env, config: dict) -> tuple[dict, str | None]:
-    """``config`` with ``checkpoint`` set from ``--checkpoint``, and the checkpoint's results label
-    (``checkpoint.results_label``: profile, variant, seed; None without a checkpoint).  The folder must
-    be a training folder with a manifest, trained on ``env`` unless ``--allow-other-env``; a learned
-    planner without a checkpoint is refused."""
+    """``config`` with ``checkpoint`` bound (``binding.bind_checkpoint``) from ``--checkpoint PATH`` or
+    ``--config checkpoint=PATH`` alike, and the checkpoint's results label (profile, variant, seed;
+    None without a checkpoint).  The folder must be a training folder with a manifest, trained on
+    ``env`` unless ``--allow-other-env``; a learned planner without a checkpoint is refused."""
     from .registry import planner_class
 
-    if planner_class(args.agent).needs_training and args.checkpoint is None and "checkpoint" not in config:
-        raise ValueError(f"{args.agent} is a learned planner: pass --checkpoint PATH of a model from "
-                         f"`ste-bench train --agent {args.agent} --env {env.name}`")
-    if args.checkpoint is None:
+    given = args.checkpoint if args.checkpoint is not None else config.get("checkpoint")
+    if args.checkpoint is not None and "checkpoint" in config:
+        raise ValueError("give the checkpoint once: --checkpoint PATH or --config checkpoint=PATH, not both")
+    if given is None:
+        if planner_class(args.agent).needs_training:
+            raise ValueError(f"{args.agent} is a learned planner: pass --checkpoint PATH of a model from "
+                             f"`ste-bench train --agent {args.agent} --env {env.name}`")
         if args.allow_other_env:
             raise ValueError("--allow-other-env only applies with --checkpoint")
         return config, None
-    from .agents.common.checkpoint import read_manifest, resolve_checkpoint, results_label
+    from .agents.common.binding import bind_checkpoint
 
-    directory = resolve_checkpoint(args.checkpoint)
-    manifest = read_manifest(directory)
-    if manifest is None:
-        raise ValueError(f"{directory} has no manifest.json; it was not written by `ste-bench train`")
-    label = results_label(manifest, env.name, allow_other_env=args.allow_other_env)  # refuses another env's
-    return {**config, "checkpoint": str(directory.resolve())}, label
+    bound = bind_checkpoint(str(given), env.name, allow_other_env=args.allow_other_env)  # refuses another env's
+    return bound.planner_config(config), bound.label
 
 
 def _one_scenario(env, scenario_id: int, seed: int | None):

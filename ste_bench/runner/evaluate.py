@@ -39,6 +39,7 @@ from . import records
 from .backend_choice import make_backend
 from .backends import EpisodeFailed, EpisodeJob, LocalPool, chunks_of  # noqa: F401 (EpisodeFailed: re-exported)
 from .episode import run_episode, warm_up
+from .results_folder import FolderRun, ResultsFolder
 
 
 @dataclass(frozen=True)
@@ -103,66 +104,50 @@ def evaluate(planner_spec: str, planner_config: dict, env: EnvSpec, scenarios: l
     if len(set(ids)) != len(ids):
         raise ValueError("scenarios must have distinct scenario_id values")
     planner = make_planner(planner_spec, **planner_config)
-    directory = records.run_dir(out_dir, env.name, planner.name, variant)
-    source = scenario_source or {"kind": "frozen"}
-    config = records.resolved_config(env, planner, planner_config, variant, source)
-    # Refuse an incompatible folder before creating anything (it is checked again under the lock).
-    if directory.exists() and records.check_compatible(directory, config) is not None:
-        # Nothing left to run: answer from the rows alone, writing nothing (works on a read-only copy).
-        done, truncated = records.done_ids(directory)
-        if not truncated and set(ids) <= done:
-            return EvaluateResult(directory, 0, len(scenarios), tuple(ids))
+    folder = ResultsFolder.bind(out_dir, env, planner, planner_config, variant, scenario_source or {"kind": "frozen"})
+    # Refuse an incompatible folder before creating anything (it is checked again under the lock); with
+    # nothing left to run, answer from the rows alone, writing nothing (works on a read-only copy).
+    if folder.holds_all(ids):
+        return EvaluateResult(folder.directory, 0, len(scenarios), tuple(ids))
     owned = isinstance(backend, str)
     backend = make_backend(backend, workers) if owned else backend
-    threads = records.thread_settings(workers)
-    if backend.name != "local":  # the backend's workers run one thread whatever the worker count
-        threads.update({k: "1" for k in records.THREAD_VARS})
-    record = records.run_record(len(scenarios), workers, threads)
-    record["planner_spec"] = planner_spec
-    record["planner_config_given"] = planner_config
-    record["backend"] = backend.describe()
-    backend.start()  # Ray: join or start it now, so a cluster that cannot be reached changes nothing on disk
-
-    created = not directory.exists()
-    directory.mkdir(parents=True, exist_ok=True)
     try:
-        with records.results_lock(directory):
-            return _evaluate_locked(planner, planner_spec, planner_config, env, scenarios, workers, directory,
-                                    variant, progress, config, record, repair, backend, ids)
-    except BaseException:
-        if created:
-            _remove_if_empty(directory)
-        raise
+        record = _run_record(planner_spec, planner_config, len(scenarios), workers, backend)
+        backend.start()  # Ray: join or start it now, so a cluster that cannot be reached changes nothing on disk
+        with folder.writing(record, repair=repair) as run:
+            todo = [s for s in scenarios if s.scenario_id not in run.done]
+            _run_todo(planner, planner_spec, planner_config, env, todo, workers, folder.directory, variant,
+                      progress, backend, run)
+            run.status = "complete"
+        return EvaluateResult(folder.directory, run.n_written, len(scenarios) - len(todo), tuple(ids))
     finally:
         if owned:
             backend.close()
 
 
-def _remove_if_empty(directory: Path) -> None:
-    """Undo the folder a failed first run created (only when nothing but the lock ended up in it)."""
-    try:
-        left = [p for p in directory.iterdir() if p.name != records.LOCK_NAME]
-        if not left:
-            (directory / records.LOCK_NAME).unlink(missing_ok=True)
-            directory.rmdir()
-    except OSError:
-        pass
+def _run_record(planner_spec: str, planner_config: dict, n: int, workers: int, backend) -> dict:
+    """The manifest's record of this invocation: what was asked, the threads, the backend."""
+    threads = records.thread_settings(workers)
+    if backend.name != "local":  # the backend's workers run one thread whatever the worker count
+        threads.update({k: "1" for k in records.THREAD_VARS})
+    record = records.run_record(n, workers, threads)
+    record["planner_spec"] = planner_spec
+    record["planner_config_given"] = planner_config
+    record["backend"] = backend.describe()
+    return record
 
 
-def _evaluate_locked(planner, planner_spec, planner_config, env, scenarios, workers, directory, variant,
-                     progress, config, record, repair, backend, ids) -> EvaluateResult:
-    done = records.prepare_run_dir(directory, config, record, repair=repair)
-    todo = [s for s in scenarios if s.scenario_id not in done]
-
+def _run_todo(planner, planner_spec, planner_config, env, todo, workers, directory, variant, progress, backend,
+              run: FolderRun) -> None:
+    """Run the scenarios not yet in the folder, each row written as it arrives; Ctrl-C / SIGTERM become
+    ``Interrupted`` (the run record says which), the rows written so far kept."""
     from tqdm import tqdm
 
     bar = tqdm(total=len(todo), desc=f"{planner.name} on {env.name}", unit="ep", file=sys.stderr,
                disable=not progress or not sys.stderr.isatty(), dynamic_ncols=True)
-    status = "failed"
-    writer = records.RowWriter(directory / records.CSV_NAME)
 
     def on_row(row: dict) -> None:
-        writer.write(row)
+        run.write(row)
         bar.update()
 
     try:
@@ -174,17 +159,9 @@ def _evaluate_locked(planner, planner_spec, planner_config, env, scenarios, work
                     on_row(run_episode(planner, env, s, variant))
             elif todo:
                 _run_parallel(backend, planner_spec, planner_config, env, variant, todo, workers, on_row)
-        status = "complete"
     except KeyboardInterrupt as err:
-        status = "terminated" if isinstance(err, Terminated) else "interrupted"
-        how = "terminated (SIGTERM)" if status == "terminated" else "interrupted"
-        raise Interrupted(directory, writer.n_written, len(done) + writer.n_written, how) from None
+        run.status = "terminated" if isinstance(err, Terminated) else "interrupted"
+        how = "terminated (SIGTERM)" if run.status == "terminated" else "interrupted"
+        raise Interrupted(directory, run.n_written, len(run.done) + run.n_written, how) from None
     finally:
-        writer.close()
         bar.close()
-        try:
-            records.finish_run(directory, status, writer.n_written)
-        except OSError:
-            if status == "complete":
-                raise  # otherwise the error already on its way says more
-    return EvaluateResult(directory, writer.n_written, len(scenarios) - len(todo), tuple(ids))

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..runner import records
+from ..runner.results_folder import ResultsFolder
 from .rates import Rates, measure_rates
 from .spec import Cell, Spec
 
@@ -67,9 +68,9 @@ def _training_budget(profile, rates: Rates, env_name: str) -> float:
 
 
 def _plan_training(unit: Unit, env, rates: Rates) -> None:
+    from ..agents.common.binding import training_binding, training_dir
     from ..agents.common.checkpoint import MODEL_NAME, read_manifest
     from ..agents.common.profiles import get_profile
-    from ..agents.common.training import training_binding, training_dir
     from ..registry import planner_class
 
     cell = unit.cell
@@ -113,25 +114,6 @@ def _eval_env_and_scenarios(cell: Cell):
     return env, eval_scenarios(env, cell.episodes, cell.eval_seed, draw_hint="eval_seed in the cell")
 
 
-def _results_state(directory: Path, config: dict, ids: list[int]) -> tuple[str, str, int]:
-    """(action, detail, scenarios to run) of a results folder against the config the cell binds."""
-    if not directory.exists() or not ((directory / records.MANIFEST_NAME).exists()
-                                      or (directory / records.CSV_NAME).exists()):
-        return "evaluate", f"{len(ids)} episodes", len(ids)
-    try:
-        records.check_compatible(directory, config)
-    except records.ResultsError as err:
-        return "stale", " ".join(str(err).split()), len(ids)
-    if not (directory / records.CSV_NAME).exists():
-        return "evaluate", f"{len(ids)} episodes", len(ids)
-    have, truncated = records.done_ids(directory)
-    missing = [i for i in ids if i not in have]
-    if not missing:
-        return "skip", f"{len(ids)}/{len(ids)} rows", 0
-    extra = " (repairs a truncated last row)" if truncated else ""
-    return "evaluate", f"{len(missing)} of {len(ids)} episodes{extra}", len(missing)
-
-
 def _plan_evaluation(unit: Unit, rates: Rates) -> None:
     """Bind the evaluation: the planner, its config (a checkpoint's sha256 for a learned one) and the
     results folder, then compare with what is on disk."""
@@ -148,18 +130,16 @@ def _plan_evaluation(unit: Unit, rates: Rates) -> None:
             s, _ = rates.s_per_episode(unit.planner_name, env.name)
             unit.core_s += len(scenarios) * s
             return
-        from ..agents.common.checkpoint import read_manifest, results_label
+        from ..agents.common.binding import bind_checkpoint
 
-        config["checkpoint"] = str(unit.train_dir.resolve())
-        variant = results_label(read_manifest(unit.train_dir), env.name)
-        if cell.eval_label:
-            variant = f"{variant}-{cell.eval_label}"
+        bound = bind_checkpoint(unit.train_dir, env.name)
+        config = bound.planner_config(config)
+        variant = bound.variant(cell.eval_label)
     planner = make_planner(cell.planner, **config)
     unit.planner_name = planner.name
-    directory = records.run_dir(cell.out, env.name, planner.name, variant)
-    bound = records.resolved_config(env, planner, config, variant, cell.scenario_source())
-    action, detail, todo = _results_state(directory, bound, [s.scenario_id for s in scenarios])
-    unit.eval_dir, unit.eval_action, unit.eval_detail, unit.eval_todo = directory, action, detail, todo
+    folder = ResultsFolder.bind(cell.out, env, planner, config, variant, cell.scenario_source())
+    action, detail, todo = folder.state([s.scenario_id for s in scenarios])
+    unit.eval_dir, unit.eval_action, unit.eval_detail, unit.eval_todo = folder.directory, action, detail, todo
     unit.eval_args = {"planner_spec": cell.planner, "planner_config": config, "env": env,
                       "scenarios": scenarios, "variant": variant}
     s, _ = rates.s_per_episode(planner.name, env.name)

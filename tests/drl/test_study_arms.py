@@ -18,13 +18,13 @@ from ste_bench import provenance
 from ste_bench.agents.cig_rl import CIGRL, CIGRLConfig
 from ste_bench.agents.cig_rl.curiosity import CuriosityModule, CuriosityTrainer
 from ste_bench.agents.cig_rl.curiosity_config import CuriosityConfig
+from ste_bench.agents.common.binding import training_dir
 from ste_bench.agents.common.checkpoint import results_label
 from ste_bench.agents.common.configs import config_from_dict, merge_overrides
 from ste_bench.agents.common.encoders import GMMBeliefEncoder, GMMFeatures
 from ste_bench.agents.common.env import STEEnv
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.common.rewards import RewardConfig
-from ste_bench.agents.common.training import training_dir
 from ste_bench.belief.gmm import gmm_state_vector
 from ste_bench.cli import main
 from ste_bench.envs import load_env

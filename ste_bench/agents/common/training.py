@@ -27,6 +27,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from ... import provenance
 from ...envs import EnvSpec
 from ...runner import records
+from .binding import training_binding, training_dir
 from .checkpoint import (
     BUFFER_NAME,
     LOG_NAME,
@@ -81,12 +82,6 @@ class Trainer(Protocol):
     def checkpoint_objects(self) -> dict[str, Any]:
         """SB3 ``custom_objects`` for loading this agent's checkpoints (``SB3Planner.checkpoint_objects``)."""
         ...
-
-
-def training_dir(out_root: str | Path, env_name: str, agent_name: str, variant: str, profile: str, seed: int) -> Path:
-    """``OUT/train/<env>/<agent>[__<variant>]/<profile>-seed<S>``: the results-folder naming of
-    ``records.run_dir`` under ``OUT/train``."""
-    return records.run_dir(Path(out_root) / "train", env_name, agent_name, variant) / f"{profile}-seed{seed}"
 
 
 class _TrainingCallback(BaseCallback):
@@ -188,19 +183,6 @@ def _cut_log(path: Path, episodes: int) -> None:
     if kept and not kept[-1].endswith("\n"):
         kept = kept[:-1]  # a row cut by the interruption
     path.write_text("".join(kept))
-
-
-def training_binding(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int) -> dict:
-    """The config a training folder is bound to (its manifest's first keys): agent, variant, agent
-    config, profile, seed and the training env (the profile's particle count and episode length).  A
-    folder whose manifest differs in any of these is refused by ``train`` and planned as stale by the
-    sweep."""
-    env = env.replace(n_particles=profile.n_particles, max_steps=profile.max_steps)
-    return provenance.jsonable({
-        "agent": trainer.name, "variant": trainer.variant, "agent_config": trainer.config_dict(),
-        "profile": profile.to_dict(), "seed": seed, "env": {"name": env.name, "spec": env.to_dict(),
-                                                             "fingerprint": env.fingerprint()},
-    })
 
 
 def train(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int, out_root: str | Path,

@@ -1,0 +1,89 @@
+"""Where a learned planner's work lives, worked out once (torch-free).
+
+* ``training_dir`` / ``training_binding``: the training folder of (env, agent, variant, profile, seed)
+  and the config it is bound to (``ste-bench train``, the sweep's plan).
+* ``bind_checkpoint``: a checkpoint -> the planner config that loads it, the results label its rows go
+  under, and so the results folder.  ``ste-bench run``, ``plot-episode`` and the sweep all use it, so the
+  other-env refusal and the label rules hold on every path to a checkpoint (``--checkpoint PATH`` and
+  ``--config checkpoint=PATH`` alike).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from ... import provenance
+from ...runner import records
+from .checkpoint import CheckpointError, read_manifest, resolve_checkpoint, results_label
+
+if TYPE_CHECKING:
+    from ...envs import EnvSpec
+    from .profiles import TrainingProfile
+    from .training import Trainer
+
+
+def training_dir(out_root: str | Path, env_name: str, agent_name: str, variant: str, profile: str, seed: int) -> Path:
+    """``OUT/train/<env>/<agent>[__<variant>]/<profile>-seed<S>``: the results-folder naming of
+    ``records.run_dir`` under ``OUT/train``."""
+    return records.run_dir(Path(out_root) / "train", env_name, agent_name, variant) / f"{profile}-seed{seed}"
+
+
+def training_binding(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int) -> dict:
+    """The config a training folder is bound to (its manifest's first keys): agent, variant, agent
+    config, profile, seed and the training env (the profile's particle count and episode length).  A
+    folder whose manifest differs in any of these is refused by ``train`` and planned as stale by the
+    sweep."""
+    env = env.replace(n_particles=profile.n_particles, max_steps=profile.max_steps)
+    return provenance.jsonable({
+        "agent": trainer.name, "variant": trainer.variant, "agent_config": trainer.config_dict(),
+        "profile": profile.to_dict(), "seed": seed, "env": {"name": env.name, "spec": env.to_dict(),
+                                                             "fingerprint": env.fingerprint()},
+    })
+
+
+@dataclass(frozen=True)
+class CheckpointBinding:
+    """A checkpoint bound to the env it is evaluated on.
+
+    Attributes:
+        directory: the training folder (absolute).
+        manifest: its training manifest.
+        label: the results label (``checkpoint.results_label``: profile, variant, seed; ``trained_<env>``
+            when scored on another env).
+    """
+
+    directory: Path
+    manifest: dict
+    label: str
+
+    def planner_config(self, config: dict) -> dict:
+        """``config`` (evaluation options) with ``checkpoint`` set to this folder."""
+        return {**config, "checkpoint": str(self.directory)}
+
+    def variant(self, eval_label: str | None = None) -> str:
+        """The results folder's variant: the label, then ``-<eval_label>`` when one is given (an
+        evaluation mode such as ``stoch-feasible``)."""
+        return f"{self.label}-{eval_label}" if eval_label else self.label
+
+    def results_dir(self, out_dir: str | Path, env_name: str, planner_name: str, eval_label: str | None = None) -> Path:
+        return records.run_dir(out_dir, env_name, planner_name, self.variant(eval_label))
+
+
+def bind_checkpoint(checkpoint: str | Path, env_name: str, allow_other_env: bool = False) -> CheckpointBinding:
+    """Bind a training folder (or its model.zip) to evaluation on ``env_name``.
+
+    Raises:
+        CheckpointError: no such folder, no model.zip, no manifest, or a model trained on another env
+            without ``allow_other_env``.
+    """
+    directory = resolve_checkpoint(checkpoint)
+    manifest = read_manifest(directory)
+    if manifest is None:
+        raise CheckpointError(f"{directory} has no manifest.json; it was not written by `ste-bench train`")
+    label = results_label(manifest, env_name, allow_other_env=allow_other_env)  # refuses another env's
+    return CheckpointBinding(directory.resolve(), manifest, label)
+
+
+__all__ = ["CheckpointBinding", "bind_checkpoint", "training_binding", "training_dir"]
