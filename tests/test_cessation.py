@@ -43,7 +43,7 @@ def _non_timing(row):
 def test_stop_is_one_picklable_non_number():
     assert Stop() is STOP and repr(STOP) == "STOP"
     assert pickle.loads(pickle.dumps(STOP)) is STOP
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match="not 'Stop'"):
         float(STOP)
     assert "stopped" in REASONS and DECLARED_REASONS == ("converged", "stopped")
 
@@ -83,7 +83,6 @@ def test_the_checker_accepts_a_stop_as_the_last_value():
 
 
 def test_the_training_env_has_a_cessation_action_and_a_stop_rule():
-    pytest.importorskip("gymnasium")
     from ste_bench.agents.common.encoders import MeanStdEncoder
     from ste_bench.agents.common.env import STEEnv
     from ste_bench.agents.common.rewards import RewardConfig
@@ -125,7 +124,6 @@ def test_the_training_env_has_a_cessation_action_and_a_stop_rule():
 
 
 def test_the_planner_observation_of_the_training_env_is_the_runner_view():
-    pytest.importorskip("gymnasium")
     from ste_bench.agents.common.encoders import MeanStdEncoder
     from ste_bench.agents.common.env import STEEnv
     from ste_bench.agents.common.rewards import RewardConfig

@@ -113,7 +113,7 @@ def test_parse_config_values():
         "a": 1, "b": 0.5, "c": True, "d": "word", "e": "two words", "f": [1, 2], "g": None}
     assert parse_config(["a=1", "a=2"]) == {"a": 2}
     for bad in ("1.2.3", "[1,", '"open'):
-        with pytest.raises(ValueError):
+        with pytest.raises(ValueError, match="does not parse: use a number, true/false, a bare word"):
             parse_config_value(bad)
 
 

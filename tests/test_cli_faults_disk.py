@@ -133,10 +133,8 @@ def test_checkpoint_from_another_env_is_refused_unless_allowed(tmp_path):
 @pytest.mark.slow
 def test_allowed_other_env_checkpoint_names_the_training_env(tmp_path):
     """The allowed path end to end (slow: ~10 s, most of it torch, SB3 and a SAC checkpoint loading)."""
-    pytest.importorskip("torch", reason="the drl extra is not installed")
     ckpt = ROOT / "results" / "train" / "env2" / "cig_rl" / "short-seed0"
-    if not (ckpt / "model.zip").exists():
-        pytest.skip("the committed env2 checkpoint is not in this checkout")
+    assert (ckpt / "model.zip").is_file(), f"the committed checkpoint {ckpt} is missing from this checkout"
     res = run_fast(["--agent", "cig_rl", "--checkpoint", str(ckpt), "--allow-other-env", "--episodes", "1",
                     "--out", "R", "--env-set", "max_steps=3"], tmp_path)
     assert res.rc == 0, res.err

@@ -148,7 +148,7 @@ def test_preset_fingerprints_are_the_committed_ones():
     ],
 )
 def test_every_field_is_type_and_range_checked(field, value, expected):
-    with pytest.raises(EnvSpecError) as info:
+    with pytest.raises(EnvSpecError, match=f"^env 'env1': {field} = ") as info:
         load_env("env1").replace(**{field: value})
     err = info.value
     assert err.field == field and expected in err.expected
@@ -210,7 +210,7 @@ def test_bad_toml_files_name_the_file_and_the_key(tmp_path, old, new, needles):
     assert old in text
     path = tmp_path / "mine.toml"
     path.write_text(text.replace(old, new, 1))
-    with pytest.raises(ValueError) as info:
+    with pytest.raises(ValueError, match=r"mine\.toml") as info:
         load_env(str(path))
     msg = str(info.value)
     assert str(path) in msg, msg
@@ -270,7 +270,7 @@ def test_every_preset_round_trips_through_a_toml_file(tmp_path):
 def test_env_set_errors_name_the_option_and_the_value(item, frozen, line):
     from ste_bench.envs.overrides import apply_env_overrides
 
-    with pytest.raises(ValueError) as info:
+    with pytest.raises(ValueError, match=f"^--env-set '?{item.partition('=')[0]}") as info:
         apply_env_overrides(load_env("env1"), [item], frozen=frozen)
     assert str(info.value).startswith(line), str(info.value)
 

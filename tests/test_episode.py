@@ -57,10 +57,9 @@ def test_episode_is_deterministic_given_the_scenario(env, scenarios):
 
 def test_max_steps_stop(env, scenarios):
     short = env.replace(max_steps=3, convergence_threshold=1e-9)
-    row = run_episode(Circler(), short, scenarios[1])
-    assert row["reason"] in ("max_steps", "out_of_area")
-    if row["reason"] == "max_steps":
-        assert row["steps"] == 3 and row["n_decisions"] == 3
+    row = run_episode(Circler(), short, scenarios[1])  # seeded: this circler stays inside for its 3 moves
+    assert row["reason"] == "max_steps"
+    assert row["steps"] == 3 and row["n_decisions"] == 3
 
 
 def test_out_of_area_is_recorded_and_the_agent_does_not_move(env, scenarios):
@@ -105,7 +104,7 @@ def test_observation_is_read_only():
     run_probe_headings(Grabber(), n_steps=2)
     obs = seen[-1]
     for arr in (obs.position, obs.positions, obs.readings, obs.belief.x, obs.belief.weights):
-        with pytest.raises(ValueError):
+        with pytest.raises(ValueError, match="read-only"):
             arr[0] = 1.0
     assert obs.positions.shape[1] == 2 and obs.positions.shape[0] == obs.readings.shape[0]
 

@@ -57,7 +57,7 @@ def test_ctrl_c_keeps_rows_and_rerun_resumes(serial, tmp_path):
     assert info.value.n_new == 2 and len(records.load_results(d)) == 2
     assert records.read_manifest(d)["runs"][-1]["status"] == "interrupted"
     # Each rerun of the same command resumes; the fresh planner again lets 2 episodes through.
-    with pytest.raises(Interrupted):
+    with pytest.raises(Interrupted, match="interrupted: 2 new rows kept in .*rerun the same command to resume"):
         evaluate(spec, {"episodes": 2}, ENV, SCENARIOS, workers=1, out_dir=tmp_path, progress=False)
     assert len(records.load_results(d)) == 4
     res = evaluate(spec, {"episodes": 2}, ENV, SCENARIOS, workers=1, out_dir=tmp_path, progress=False)

@@ -144,7 +144,6 @@ def test_every_figure_and_the_index(tiny_results, tmp_path, monkeypatch):
 @pytest.mark.slow
 def test_fig1b_draws_a_learned_planner_once_its_checkpoint_exists(tiny_results, tmp_path, tmp_path_factory,
                                                                   monkeypatch):
-    pytest.importorskip("torch")
     from tests.drl.smoke import smoke_checkpoint
 
     ckpt = smoke_checkpoint(tmp_path_factory, "cig_rl")

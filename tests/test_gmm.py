@@ -244,14 +244,35 @@ def _bad_calls():
 BAD_CALLS = ["lengths", "2-D", "empty", "nan point", "nan weight", "negative weight", "zero weights", "components",
              "fractional components", "scales", "scales shape", "offsets", "reg", "n_iter", "tol", "tol type",
              "init size", "init nan"]
+# A distinctive fragment of each call's message (a regex for pytest.raises(match=...)).
+BAD_CALL_MESSAGES = {
+    "lengths": "must be 1-D of one length, got shapes",
+    "2-D": "must be 1-D of one length, got shapes",
+    "empty": "need at least one particle",
+    "nan point": "particle coordinates must be finite",
+    "nan weight": "weights must be finite and non-negative",
+    "negative weight": "weights must be finite and non-negative",
+    "zero weights": "weights sum to zero",
+    "components": "n_components must be an integer >= 1, got 0",
+    "fractional components": r"n_components must be an integer >= 1, got 2\.5",
+    "scales": "scales must be > 0",
+    "scales shape": "scales must be 3 finite numbers",
+    "offsets": "offsets must be 3 finite numbers",
+    "reg": "reg must be a finite number > 0",
+    "n_iter": "n_iter must be an integer >= 0",
+    "tol": "tol must be a number, got nan",
+    "tol type": "tol must be a number, got 'small'",
+    "init size": "init has 3 components .*expected n_components=2",
+    "init nan": "init must have finite means/covs",
+}
 
 
 @pytest.mark.parametrize("name", BAD_CALLS)
 def test_bad_input_raises_one_line_value_error(name):
     calls = _bad_calls()
-    assert set(calls) == set(BAD_CALLS)
+    assert set(calls) == set(BAD_CALLS) == set(BAD_CALL_MESSAGES)
     args, kwargs = calls[name]
-    with pytest.raises(ValueError) as err:
+    with pytest.raises(ValueError, match=BAD_CALL_MESSAGES[name]) as err:
         fit_weighted_gmm(*args, **kwargs)
     assert "\n" not in str(err.value) and str(err.value)
 

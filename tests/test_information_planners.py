@@ -117,7 +117,7 @@ def test_registry_and_config(planner_cls):
     assert isinstance(p, planner_cls) and p.config()["n_headings"] == 8
     assert np.allclose(p.headings, 0.1 + 2 * np.pi * np.arange(8) / 8)
     assert CONFIGS[planner_cls]().n_headings == 4
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="n_headings=0 must be an integer >= 1"):
         make_planner(planner_cls.name, n_headings=0)
 
 
@@ -128,5 +128,5 @@ def test_config_is_the_shared_core_config_and_validates(planner_cls, bad):
     cfg_cls = CONFIGS[planner_cls]
     assert issubclass(cfg_cls, InformationPlannerConfig)
     assert cfg_cls() == cfg_cls() and planner_cls().config() == planner_cls().config()
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=f"^{next(iter(bad))}"):
         cfg_cls(**bad)

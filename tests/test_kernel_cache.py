@@ -97,9 +97,12 @@ def test_every_information_kernel_calls_only_inline_functions_and_none_is_a_clos
     assert {"cell_scores_kernel", "hz_kernel", "legacy_scores_kernel", "table_scores_kernel"} <= kernels.keys()
     nested = [n.name for k in kernels.values() for n in ast.walk(k) if isinstance(n, ast.FunctionDef) and n is not k]
     assert not nested, f"kernels defined inside kernels (closures): {nested}"
+    n_dispatcher_calls = 0
     for name, node in kernels.items():
         for call in (c for c in ast.walk(node) if isinstance(c, ast.Call) and isinstance(c.func, ast.Name)):
             target = module_names.get(call.func.id)
             if hasattr(target, "py_func"):  # a Numba dispatcher: it must be inlined at Numba's IR level
                 assert target.targetoptions.get("inline") == "always", \
                     f"{name} calls the non-inline kernel {call.func.id}: cached and fresh code would differ"
+                n_dispatcher_calls += 1
+    assert n_dispatcher_calls > 0, "no kernel calls another kernel: the check above checked nothing"

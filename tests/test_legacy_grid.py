@@ -185,7 +185,7 @@ def planner_cls(request):
                                  {"reading_grid": "legacy", "n_cells": 30},
                                  {"reading_grid": "legacy", "spacing": "uniform"}])
 def test_config_validates(planner_cls, bad):
-    with pytest.raises(ValueError) as err:
+    with pytest.raises(ValueError, match=f"^{list(bad)[-1]}=") as err:
         planner_cls(**bad)
     assert "\n" not in str(err.value) and "reading_grid" in str(err.value)
 
@@ -201,9 +201,8 @@ def test_default_config_is_the_one_committed_results_are_bound_to(planner_cls):
     default = planner_cls().config()
     assert "reading_grid" not in default
     assert planner_cls(reading_grid="predictive").config() == default
-    manifest = REPO / "results" / "env1" / planner_cls.name / "manifest.json"
-    if manifest.exists():
-        assert json.loads(manifest.read_text())["config"]["planner"]["config"] == default
+    manifest = REPO / "results" / "env1" / planner_cls.name / "manifest.json"  # committed: must exist
+    assert json.loads(manifest.read_text())["config"]["planner"]["config"] == default
     legacy = make_planner(planner_cls.name, **parse_config(["reading_grid=legacy"]))
     assert legacy.config() == {**default, "reading_grid": "legacy"}
     assert {InfotaxisConfig, EntrotaxisConfig} >= {type(legacy.cfg)}

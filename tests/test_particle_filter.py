@@ -318,7 +318,7 @@ def test_history_grows_and_views_are_read_only():
     np.testing.assert_array_equal(pf.positions, pos)
     np.testing.assert_array_equal(pf.readings, np.arange(700) % 3)
     assert pf.positions.shape == (700, 2)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         pf.readings[0] = 1.0
 
 

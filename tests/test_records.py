@@ -82,8 +82,13 @@ def test_different_config_is_refused_without_touching_files(tmp_path, rows):
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
 
 
-@pytest.mark.parametrize("damage", ["header", "row", "duplicate", "no_manifest"])
-def test_corrupt_or_foreign_files_are_refused(tmp_path, rows, damage):
+@pytest.mark.parametrize("damage, message", [
+    ("header", "is not a ste-bench episodes file"),
+    ("row", "a row does not parse"),
+    ("duplicate", "line 5: duplicate scenario_id 0"),
+    ("no_manifest", "has no manifest.json beside it"),
+])
+def test_corrupt_or_foreign_files_are_refused(tmp_path, rows, damage, message):
     _fill(tmp_path, rows)
     csv_path = tmp_path / records.CSV_NAME
     text = csv_path.read_text()
@@ -97,7 +102,7 @@ def test_corrupt_or_foreign_files_are_refused(tmp_path, rows, damage):
     else:
         (tmp_path / records.MANIFEST_NAME).unlink()
     before = csv_path.read_bytes()
-    with pytest.raises(ResultsError) as info:
+    with pytest.raises(ResultsError, match=message) as info:
         records.prepare_run_dir(tmp_path, _config(), _record(), repair=True)
     assert "\n" not in str(info.value)
     assert csv_path.read_bytes() == before

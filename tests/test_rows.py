@@ -44,8 +44,8 @@ def _bits(x: float) -> bytes:
     return struct.pack("<d", x)
 
 
-@pytest.mark.skipif(not COMMITTED, reason="no committed results in this checkout")
 def test_pandas_reading_is_bit_identical_on_every_committed_results_file():
+    assert COMMITTED, f"no committed results under {ROOT / 'results'}: they are part of the repository"
     n = 0
     for path in COMMITTED:
         df = load_results(path)

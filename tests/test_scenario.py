@@ -85,9 +85,9 @@ def test_csv_round_trip_is_exact_and_corruption_is_caught():
 
 def test_bad_draw_arguments():
     env = load_env("env1")
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="n and start must be >= 0"):
         sample_scenarios(env, -1)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="seed -2 must be >= 0"):
         sample_scenarios(env, 1, seed=-2)
 
 

@@ -18,8 +18,8 @@ TABLES = REPO / "paper_tables"
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not RESULTS.is_dir(), reason="no results/ folder in this checkout")
 def test_committed_tables_are_what_make_tables_gives(tmp_path):
+    assert RESULTS.is_dir() and TABLES.is_dir(), "results/ and paper_tables/ are committed: they must be here"
     T.make_tables(RESULTS, tmp_path, TABLES / "paper_numbers.toml")
     made = sorted(p.name for p in tmp_path.iterdir())
     assert made == sorted([f"{s}.{x}" for s in T.FILES for x in ("md", "tex")] + ["README.md"])

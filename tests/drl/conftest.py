@@ -1,7 +1,6 @@
-"""DRL tests need the `drl` extra (torch, stable-baselines3, gymnasium); without it they are skipped."""
+"""DRL tests need the `drl` extra (torch, stable-baselines3, gymnasium), which `make install` and CI
+install; without it they fail here at collection (pip install -e '.[drl]'), never skip silently."""
 
-import pytest
-
-pytest.importorskip("torch")
-pytest.importorskip("stable_baselines3")
-pytest.importorskip("gymnasium")
+import gymnasium  # noqa: F401
+import stable_baselines3  # noqa: F401
+import torch  # noqa: F401

@@ -47,7 +47,7 @@ def interrupt_after(planner, n_steps: int) -> None:
         def step_then_fail(action):
             calls["n"] += 1
             if calls["n"] > n_steps:
-                raise Interrupted
+                raise Interrupted(f"stand-in kill at training env step {calls['n']}")
             return step(action)
 
         env.step = step_then_fail

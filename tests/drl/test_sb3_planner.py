@@ -14,10 +14,10 @@ import pytest
 
 from ste_bench import check_planner
 from ste_bench.agents.cig_rl import CIGRL, CIGRLConfig
+from ste_bench.agents.cig_rl.curiosity_config import CuriosityConfig
 from ste_bench.agents.common import checkpoint as ckpt
 from ste_bench.agents.common.actions import ContinuousHeading, DiscreteHeadings
 from ste_bench.agents.common.configs import apply_overrides, check_config, config_from_dict
-from ste_bench.agents.common.curiosity_config import CuriosityConfig
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.common.training import train
 from ste_bench.checker import run_probe_headings
@@ -84,7 +84,8 @@ def test_variants_are_data_and_parametric_variants_parse_to_the_field_type():
 
 @pytest.mark.parametrize("variant", BAD_VARIANTS)
 def test_an_invalid_variant_is_refused_in_one_line_before_any_folder(variant, tmp_path, capsys):
-    with pytest.raises(ValueError) as info:
+    pattern = f"cig_rl variant {re.escape(repr(variant))}: .*choose one of default, "
+    with pytest.raises(ValueError, match=pattern) as info:
         planner_class("cig_rl")(variant=variant)
     msg = str(info.value)
     assert repr(variant) in msg and "choose one of default, " in msg and "eta_<x>" in msg and "\n" not in msg
@@ -112,7 +113,7 @@ def test_config_helpers_round_trip_and_name_the_bad_field():
     as_json = json.loads(json.dumps(dataclasses.asdict(cfg)))
     assert config_from_dict(CIGRLConfig, as_json) == cfg
     assert config_from_dict(CIGRLConfig, {}) == CIGRLConfig()
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'from_the_future'"):
         config_from_dict(CIGRLConfig, {"from_the_future": 1})
     with pytest.raises(ValueError, match="no field 'etaa'"):
         apply_overrides(cfg, {"curiosity": {"etaa": 1.0}})

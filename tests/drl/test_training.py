@@ -74,7 +74,7 @@ def test_training_resumes_from_its_last_checkpoint(tmp_path):
     profile = dataclasses.replace(SMOKE, total_steps=300, checkpoint_every=100, learning_starts=50)
     planner = CIGRL()
     interrupt_after(planner, 250)
-    with pytest.raises(Interrupted):
+    with pytest.raises(Interrupted, match="stand-in kill at training env step 251"):
         train(planner, load_env("env1"), profile, seed=3, out_root=tmp_path, progress=False)
     directory = next((tmp_path / "train").rglob(ckpt.MANIFEST_NAME)).parent
     m = json.loads((directory / ckpt.MANIFEST_NAME).read_text())
@@ -188,13 +188,13 @@ def test_a_folder_is_bound_to_its_config_before_the_first_checkpoint(tmp_path):
         env = make_env(spec, seed)
 
         def step(action):
-            raise KeyboardInterrupt
+            raise KeyboardInterrupt("stand-in Ctrl-C in the first env step")
 
         env.step = step
         return env
 
     planner.make_env = failing_env
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(KeyboardInterrupt, match="stand-in Ctrl-C in the first env step"):
         train(planner, load_env("env1"), SMOKE, seed=0, out_root=tmp_path, progress=False)
     other = dataclasses.replace(SMOKE, batch_size=16)
     with pytest.raises(ckpt.CheckpointError, match="different"):
