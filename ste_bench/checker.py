@@ -13,7 +13,8 @@ import math
 import numpy as np
 
 from .envs import load_env
-from .planner import STOP, Planner, Stop, Task
+from .names import check_name
+from .planner import STOP, MissingNameError, Planner, Stop, Task
 from .runner.episode import _loop, make_task
 from .sim.scenario import Scenario, frozen_eval_scenarios
 
@@ -22,16 +23,17 @@ def check_planner(planner: Planner, task: Task | None = None, n_steps: int = 5, 
     """Contract test for a planner: raises AssertionError naming the first broken rule.
 
     Runs a short episode on env1's first eval scenario (or ``task``'s) through the real runner loop and
-    checks that ``act`` returns a finite float heading or ``STOP`` (cessation; it ends the probe, so
-    it can only be the last value), that the planner does not write into the observation, and that
-    two runs with the same seed give the same headings (and the same stop).
+    checks that the planner sets a ``name`` (there is no default; ``check_planner_name``), that ``act``
+    returns a finite float heading or ``STOP`` (cessation; it ends the probe, so it can only be the last
+    value), that the planner does not write into the observation, and that two runs with the same seed
+    give the same headings (and the same stop).
 
     Raises:
         AssertionError: a rule is broken (the message names it).
         ste_bench.runner.episode.PlannerError: ``act`` returned something that is not a finite heading.
     """
     assert isinstance(planner, Planner), f"{type(planner).__name__} must subclass ste_bench.Planner"
-    assert isinstance(planner.name, str) and planner.name, "a planner needs a non-empty `name`"
+    check_planner_name(planner)
     first = run_probe_headings(planner, n_steps=n_steps, seed=seed, task=task)
     for h in first:
         if h is STOP:
@@ -39,6 +41,25 @@ def check_planner(planner: Planner, task: Task | None = None, n_steps: int = 5, 
         assert isinstance(h, float) and math.isfinite(h), f"act() must return a finite float or STOP, got {h!r}"
     again = run_probe_headings(planner, n_steps=n_steps, seed=seed, task=task)
     assert first == again, "the same seed must give the same headings (use the rng handed to reset)"
+
+
+def check_planner_name(planner: Planner) -> str:
+    """The planner's ``name`` when it sets one that is a safe path component; else AssertionError, one line.
+
+    There is no default name: a class that sets none (``MissingNameError``), an empty name or one that
+    is not a safe results-folder name (``names.check_name``) is refused, naming the class and the fix.
+    """
+    cls = type(planner)
+    where = f"{cls.__module__}:{cls.__qualname__}"
+    try:
+        name = planner.name
+    except MissingNameError as err:
+        raise AssertionError(str(err)) from None
+    try:
+        check_name("planner name", name, where=f"class {where}")
+    except ValueError as err:
+        raise AssertionError(f"{err}; set the class attribute `name`") from None
+    return name
 
 
 def _probe_scenario(task: Task, seed: int) -> Scenario:

@@ -22,6 +22,7 @@ that never returns ``STOP`` runs exactly as before.
 from __future__ import annotations
 
 import abc
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -122,13 +123,39 @@ class Observation:
     belief: BeliefView
 
 
-class Planner(abc.ABC):
-    """Base class of every planner.  Implement ``act``; override ``reset`` when state is kept."""
+class MissingNameError(AttributeError):
+    """Raised on reading ``name`` of a planner class that does not set it (there is no default)."""
 
-    #: Registry key and results folder name.
-    name: ClassVar[str] = "unnamed"
+
+class _RequiredName:
+    """``Planner.name`` until a subclass sets it: there is no default name (two unnamed planners would
+    share one results folder), so reading it raises ``MissingNameError`` naming the class and the fix."""
+
+    def __get__(self, obj, owner=None):
+        owner = type(obj) if owner is None else owner
+        raise MissingNameError(f"planner class {owner.__module__}:{owner.__qualname__} has no `name`; set the class "
+                             "attribute `name` (e.g. name = \"my_planner\"; it is the results folder name)")
+
+
+def _episode_types() -> tuple[type, ...]:
+    """What the runner hands a planner (kept by ``reset``, never its config): skipped by ``config()``."""
+    return (Task, Observation, BeliefView, PlumeParams, SensorModel)
+
+
+class Planner(abc.ABC):
+    """Base class of every planner.  Implement ``act`` and set ``name``; override ``reset`` when state is kept.
+
+    ``config()`` records the planner's hyperparameters in every run manifest: keep them in one
+    dataclass instance attribute (any attribute name; ``self.cfg`` by convention).
+    """
+
+    #: Registry key and results folder name; every concrete planner must set it (there is no default).
+    name: ClassVar[str] = _RequiredName()  # type: ignore[assignment]
     #: Whether the planner must be trained before evaluation (see ``LearnedPlanner``).
     needs_training: ClassVar[bool] = False
+    #: The attribute that holds the config dataclass, for ``config()``.  Needed only when the planner
+    #: holds more than one dataclass instance; ``None``: the one there is.
+    config_attr: ClassVar[str | None] = None
 
     def reset(self, task: Task, rng: np.random.Generator) -> None:
         """Called once at the start of each episode, before the first ``act``."""
@@ -145,13 +172,50 @@ class Planner(abc.ABC):
         """
 
     def config(self) -> dict:
-        """The planner's resolved hyperparameters, written into every run manifest."""
-        cfg = getattr(self, "cfg", None)
-        if cfg is not None and hasattr(cfg, "__dataclass_fields__"):
-            from dataclasses import asdict
+        """The planner's resolved hyperparameters, written into every run manifest.
 
-            return asdict(cfg)
-        return {}
+        ``dataclasses.asdict`` of the config dataclass (``config_object``), or ``{}`` when it has none.
+        """
+        cfg = self.config_object()
+        return dataclasses.asdict(cfg) if cfg is not None else {}
+
+    def config_object(self):
+        """The dataclass instance that holds the planner's config, or None when it holds none.
+
+        Found, in order: the attribute the class names in ``config_attr``; else the one dataclass
+        instance among the planner's attributes (an instance of ``config_class`` when the class declares
+        one; what the runner hands the planner, such as the ``Task`` kept by ``reset``, is skipped).
+
+        Raises:
+            TypeError: ``config_attr`` names an attribute that is not a dataclass instance, or the
+                planner holds several dataclass instances and no ``config_attr`` says which is the config.
+        """
+        cls = type(self)
+        where = f"{cls.__module__}:{cls.__qualname__}"
+        attr = cls.config_attr
+        if attr is not None:
+            value = getattr(self, attr, None)
+            if not _is_dataclass_instance(value):
+                raise TypeError(f"planner {where} sets config_attr = {attr!r} but self.{attr} is "
+                                f"{type(value).__name__}, not a dataclass instance; point config_attr at the "
+                                "attribute that holds the config dataclass")
+            return value
+        found = {k: v for k, v in getattr(self, "__dict__", {}).items()
+                 if _is_dataclass_instance(v) and not isinstance(v, _episode_types())}
+        config_class = getattr(cls, "config_class", None)
+        if isinstance(config_class, type) and dataclasses.is_dataclass(config_class):
+            typed = {k: v for k, v in found.items() if isinstance(v, config_class)}
+            found = typed or found
+        if len(found) > 1:
+            names = ", ".join(f"self.{k}" for k in found)
+            raise TypeError(f"planner {where} holds {len(found)} dataclass instances ({names}); set the class "
+                            "attribute config_attr to the one that is its config (e.g. config_attr = "
+                            f"{next(iter(found))!r})")
+        return next(iter(found.values()), None)
+
+
+def _is_dataclass_instance(value) -> bool:
+    return dataclasses.is_dataclass(value) and not isinstance(value, type)
 
 
 class LearnedPlanner(Planner):

@@ -1,4 +1,4 @@
-"""A lazy string registry of planners: short name -> "module:Class".
+"""A lazy string registry of planners: short name -> ``PlannerSpec`` ("module:Class" and the pip extra).
 
 Nothing is imported until a planner is asked for, so ``import ste_bench`` stays light (and never pulls
 torch).  Unregistered planners load by path: ``make_planner("mypkg.mod:MyPlanner")``.
@@ -10,9 +10,9 @@ Every failure is a ``ValueError`` with one line that names the input and the fix
 * a config value of the wrong type for the planner's config dataclass (``n_headings="abc"``, ``nan``
   for a float): ``PlannerConfigError`` naming ``--config KEY``;
 * the planner's own code failing (its module raises at import or has a SyntaxError, ``__init__``
-  raises, the ``name`` is not a safe path component): ``UserCodeError``, naming the module, the class
-  and the exception; the original exception is chained (``raise ... from err``) so ``--debug`` can
-  print its traceback.
+  raises, the class sets no ``name`` or one that is not a safe path component): ``UserCodeError``,
+  naming the module, the class and the exception; the original exception is chained (``raise ...
+  from err``) so ``--debug`` can print its traceback.
 """
 
 from __future__ import annotations
@@ -28,12 +28,39 @@ import typing
 
 from .errors import UserCodeError
 from .names import check_name
-from .planner import Planner
+from .planner import MissingNameError, Planner
 
-_REGISTRY: dict[str, str] = {}
-_EXTRAS: dict[str, str] = {}  # name -> pip extra that the planner needs
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 _DEBUG_HINT = "rerun with --debug for the traceback"
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannerSpec:
+    """One registry entry: what ``register`` was told about a planner (nothing is imported).
+
+    Attributes:
+        name: the short registry key (lower_snake_case), e.g. ``"infotaxis"``.
+        target: where the class lives, ``"package.module:Class"``.
+        extra: the pip extra the planner's module needs (``"drl"`` for the learned planners), or None
+            when the base install runs it; a missing dependency then says ``pip install -e .[extra]``.
+    """
+
+    name: str
+    target: str
+    extra: str | None = None
+
+    @property
+    def module(self) -> str:
+        """The module part of ``target``."""
+        return self.target.partition(":")[0]
+
+    @property
+    def class_name(self) -> str:
+        """The class part of ``target``."""
+        return self.target.partition(":")[2]
+
+
+_REGISTRY: dict[str, PlannerSpec] = {}
 
 
 class PlannerConfigError(ValueError):
@@ -41,21 +68,46 @@ class PlannerConfigError(ValueError):
 
 
 def register(name: str, target: str, extra: str | None = None, overwrite: bool = False) -> None:
-    """Register ``target`` ("package.module:Class") under the short ``name``."""
-    if not _NAME.match(name):
+    """Register ``target`` ("package.module:Class") under the short ``name``.
+
+    ``extra`` names the pip extra the planner needs (see ``PlannerSpec``).  Registering the same name
+    again with the same ``target`` is allowed (an ``extra`` given then replaces the old one); another
+    ``target`` raises ValueError unless ``overwrite=True``.
+    """
+    if not isinstance(name, str) or not _NAME.match(name):
         raise ValueError(f"planner name {name!r} must be lower_snake_case (letters, digits, _)")
-    if ":" not in target:
+    if not isinstance(target, str) or ":" not in target:
         raise ValueError(f"target {target!r} must look like 'package.module:Class'")
-    if name in _REGISTRY and not overwrite and _REGISTRY[name] != target:
-        raise ValueError(f"planner {name!r} is already registered as {_REGISTRY[name]}; pass overwrite=True")
-    _REGISTRY[name] = target
-    if extra:
-        _EXTRAS[name] = extra
+    old = _REGISTRY.get(name)
+    if old is not None and not overwrite and old.target != target:
+        raise ValueError(f"planner {name!r} is already registered as {old.target}; pass overwrite=True")
+    if old is not None and old.target == target and not extra:
+        extra = old.extra
+    _REGISTRY[name] = PlannerSpec(name=name, target=target, extra=extra or None)
 
 
 def registered() -> dict[str, str]:
-    """A copy of the registry: name -> "module:Class"."""
+    """A copy of the registry: name -> "module:Class", sorted by name."""
+    return {name: spec.target for name, spec in sorted(_REGISTRY.items())}
+
+
+def planner_specs() -> dict[str, PlannerSpec]:
+    """A copy of the registry: name -> ``PlannerSpec``, sorted by name."""
     return dict(sorted(_REGISTRY.items()))
+
+
+def planner_spec(name: str) -> PlannerSpec:
+    """The ``PlannerSpec`` registered under ``name``; an unknown name raises ValueError naming the choices."""
+    try:
+        return _REGISTRY[name]
+    except (KeyError, TypeError):
+        raise ValueError(_unknown(name)) from None
+
+
+def _unknown(name_or_path) -> str:
+    known = ", ".join(_REGISTRY) or "none"
+    return (f"unknown planner {name_or_path!r}: choose one of {known} (see `ste-bench list`), "
+            "or give a 'package.module:Class' path")
 
 
 def _exc(err: BaseException) -> str:
@@ -90,7 +142,8 @@ def _import_target(target: str, label: str) -> type:
     try:
         module = importlib.import_module(module_name)
     except ModuleNotFoundError as err:
-        extra = _EXTRAS.get(label)
+        spec = _REGISTRY.get(label)
+        extra = spec.extra if spec is not None else None
         if extra and err.name and not err.name.startswith("ste_bench"):
             raise ValueError(f"planner {label!r} needs `pip install -e .[{extra}]` (missing {err.name})") from None
         if _is_the_module(err, module_name):
@@ -118,15 +171,11 @@ def _import_target(target: str, label: str) -> type:
 
 def planner_class(name_or_path: str) -> type:
     """The planner class for a registered name or a "pkg.mod:Class" path."""
-    if name_or_path in _REGISTRY:
-        return _import_target(_REGISTRY[name_or_path], name_or_path)
+    if isinstance(name_or_path, str) and name_or_path in _REGISTRY:
+        return _import_target(_REGISTRY[name_or_path].target, name_or_path)
     if isinstance(name_or_path, str) and ":" in name_or_path:
         return _import_target(name_or_path, name_or_path)
-    known = ", ".join(_REGISTRY) or "none"
-    raise ValueError(
-        f"unknown planner {name_or_path!r}: choose one of {known} (see `ste-bench list`), "
-        "or give a 'package.module:Class' path"
-    )
+    raise ValueError(_unknown(name_or_path))
 
 
 # ----------------------------------------------------------------------------- config type checks
@@ -247,6 +296,8 @@ def make_planner(name_or_path: str, **config) -> Planner:
                             f"({_DEBUG_HINT})") from err
     try:
         name = planner.name
+    except MissingNameError as err:  # the class sets no `name`: the message names the class and the fix
+        raise UserCodeError(str(err)) from None
     except Exception as err:
         raise UserCodeError(f"planner {where}: reading its `name` raised {_exc(err)}; fix the planner "
                             f"({_DEBUG_HINT})") from err

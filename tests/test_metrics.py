@@ -23,7 +23,7 @@ def test_wilson_interval_hand_values():
     lo, hi = M.wilson_interval(10, 10)
     assert hi == 1.0 and lo == pytest.approx(1 - z * z / (10 + z * z))
     assert all(math.isnan(v) for v in M.wilson_interval(0, 0))
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"k=11 must lie in \[0, n=10\]"):
         M.wilson_interval(11, 10)
 
 
@@ -158,7 +158,7 @@ def test_mcnemar_small_case_by_hand():
     # b = 2, c = 9, m = 11: 2 * (1 + 11 + 55) / 2048 = 134 / 2048.
     assert M.mcnemar_exact(2, 9) == pytest.approx(134 / 2048, rel=1e-12)
     assert M.mcnemar_exact(0, 1) == 1.0  # 2 * 1/2
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="discordant counts must be >= 0"):
         M.mcnemar_exact(-1, 3)
 
 

@@ -1,13 +1,21 @@
 """The lazy planner registry and path loading."""
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 import pytest
 
-from ste_bench import Planner, make_planner, register, registered
-from ste_bench.registry import PlannerConfigError, UserCodeError, planner_class
+from ste_bench import Planner, make_planner, register, registered, registry
+from ste_bench.registry import (
+    PlannerConfigError,
+    PlannerSpec,
+    UserCodeError,
+    planner_class,
+    planner_spec,
+    planner_specs,
+)
 
 
 class NotAPlanner:
@@ -24,6 +32,40 @@ class Eastward(Planner):
 def test_builtin_reference_planners_are_registered():
     names = registered()
     assert "random_heading" in names and "head_to_estimate" in names
+
+
+def test_the_registry_is_one_frozen_spec_per_name():
+    specs = planner_specs()
+    assert specs["cig_rl"] == PlannerSpec(name="cig_rl", target="ste_bench.agents.cig_rl:CIGRL", extra="drl")
+    assert specs["infotaxis"].extra is None and specs["infotaxis"].class_name == "Infotaxis"
+    assert specs["infotaxis"].module == "ste_bench.baselines.infotaxis"
+    assert all(name == spec.name for name, spec in specs.items())
+    assert registered() == {name: spec.target for name, spec in specs.items()}
+    assert list(registered()) == sorted(registered())
+    assert planner_spec("agdc") is specs["agdc"]
+    with pytest.raises(dataclasses.FrozenInstanceError, match="cannot assign to field 'target'"):
+        specs["agdc"].target = "elsewhere:Cls"
+    with pytest.raises(ValueError, match="unknown planner 'no_such_planner': choose one of .*ste-bench list"):
+        planner_spec("no_such_planner")
+
+
+def test_a_missing_extra_names_the_pip_extra(tmp_path, monkeypatch):
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))  # the registration ends with the test
+    mod = _write_module(tmp_path, monkeypatch, "reg_needs_extra", "import no_such_extra_dependency_xyz\n")
+    register("needs_extra_test", f"{mod}:Anything", extra="fancy")
+    register("needs_extra_test", f"{mod}:Anything")  # the same target again: allowed, the extra stays
+    assert planner_spec("needs_extra_test").extra == "fancy"
+    with pytest.raises(ValueError, match=r"planner 'needs_extra_test' needs `pip install -e \.\[fancy\]` "
+                                         r"\(missing no_such_extra_dependency_xyz\)"):
+        planner_class("needs_extra_test")
+    with pytest.raises(UserCodeError, match="failed to import"):  # by path: no extra is known
+        planner_class(f"{mod}:Anything")
+
+
+def test_every_registered_planner_sets_its_own_name():
+    for name in registered():
+        cls = planner_class(name)  # a planner whose extra is missing raises, naming `pip install -e .[extra]`
+        assert cls.name == name, f"planner {name!r} ({registered()[name]}) has name {cls.name!r}"
 
 
 def test_unknown_planner_error_names_the_fix():
@@ -89,6 +131,13 @@ class NoAct(Planner):
     name = "no_act"
 
 
+class Unnamed(Planner):
+    """Sets no ``name``: there is no default, so it is refused."""
+
+    def act(self, obs):
+        return 0.0
+
+
 @dataclass(frozen=True)
 class TypedConfig:
     count: int = 3
@@ -135,7 +184,7 @@ class Keywords(Planner):
     ],
 )
 def test_malformed_targets_are_one_line_value_errors(target, message):
-    with pytest.raises(ValueError) as info:
+    with pytest.raises(ValueError, match=target.replace(".", r"\.")) as info:
         make_planner(target)
     assert message in str(info.value) and not isinstance(info.value, UserCodeError)
 
@@ -148,7 +197,7 @@ def _write_module(tmp_path, monkeypatch, name, text):
 
 def test_a_module_that_raises_at_import_is_user_code(tmp_path, monkeypatch):
     mod = _write_module(tmp_path, monkeypatch, "reg_raises_at_import", "raise ZeroDivisionError('at import')\n")
-    with pytest.raises(UserCodeError) as info:
+    with pytest.raises(UserCodeError, match=f"module {mod} failed to import: ZeroDivisionError: at import") as info:
         planner_class(f"{mod}:Anything")
     msg = str(info.value)
     assert msg.startswith(f"planner {mod}:Anything: module {mod} failed to import: ZeroDivisionError: at import; "
@@ -171,7 +220,7 @@ def test_a_missing_dependency_inside_a_module_is_user_code_not_a_bad_path(tmp_pa
 
 
 def test_init_failure_names_module_class_and_exception():
-    with pytest.raises(UserCodeError) as info:
+    with pytest.raises(UserCodeError, match="InitRaises failed in __init__: RuntimeError: boom") as info:
         make_planner("tests.test_registry:InitRaises")
     assert str(info.value) == ("planner tests.test_registry:InitRaises failed in __init__: RuntimeError: boom; "
                                "fix the planner (rerun with --debug for the traceback)")
@@ -183,6 +232,14 @@ def test_unsafe_planner_names_are_refused(cls):
     with pytest.raises(UserCodeError, match=rf"planner name .* \(class tests.test_registry:{cls}\) is not a safe "
                                             "name.*set the class attribute `name`"):
         make_planner(f"tests.test_registry:{cls}")
+
+
+def test_a_planner_without_a_name_is_refused_naming_the_fix():
+    assert not hasattr(Planner, "name") and not hasattr(Unnamed, "name")  # no default name
+    with pytest.raises(UserCodeError, match="Unnamed has no `name`; set the class attribute `name`") as info:
+        make_planner("tests.test_registry:Unnamed")
+    assert str(info.value) == ("planner class tests.test_registry:Unnamed has no `name`; set the class attribute "
+                               "`name` (e.g. name = \"my_planner\"; it is the results folder name)")
 
 
 @pytest.mark.parametrize(
@@ -201,7 +258,7 @@ def test_unsafe_planner_names_are_refused(cls):
     ],
 )
 def test_config_values_are_checked_against_the_config_dataclass(config, message):
-    with pytest.raises(PlannerConfigError) as info:
+    with pytest.raises(PlannerConfigError, match=f"^--config {next(iter(config))}: ") as info:
         make_planner("tests.test_registry:Typed", **config)
     assert str(info.value).startswith(message) and "planner tests.test_registry:Typed" in str(info.value)
 

@@ -163,11 +163,14 @@ def check_latex(text: str) -> None:
     assert spec is not None
     ncol = len(spec.group(1))
     rows = body[body.index(r"\toprule"):body.index(r"\bottomrule")]
+    n_rows = 0
     for line in rows.splitlines():
         if line.endswith(r"\\"):  # a row: its cells, multicolumns counted by their span, fill the table
             top = re.sub(r"\\begin\{tabular\}.*?\\end\{tabular\}", "", line).replace(r"\&", "")
             spans = sum(int(k) - 1 for k in re.findall(r"\\multicolumn\{(\d+)\}", top))
             assert top.count("&") + 1 + spans == ncol, line
+            n_rows += 1
+    assert n_rows >= 2, f"a header and at least one row between \\toprule and \\bottomrule, got {n_rows} rows"
 
 
 def test_latex_is_balanced_booktabs(built):
@@ -176,3 +179,4 @@ def test_latex_is_balanced_booktabs(built):
             check_latex(text)
             assert r"\toprule" in text and r"\midrule" in text and r"\bottomrule" in text
             assert r"\hline" not in text
+    assert any(name.endswith(".tex") for name in built), sorted(built)

@@ -68,7 +68,7 @@ def test_undefined_cases_are_nan():
     est = M.pooled_mean_over_successes([np.array([1.0])], [np.array([False])])
     assert math.isnan(est.value) and math.isnan(est.lo) and est.n == 0
     assert math.isnan(M.pooled_success_rate([]).value)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="nums and dens must be one pair of equal-length 1-D arrays per seed"):
         M.stratified_bootstrap_ratio([np.ones(3)], [np.ones(2)])
 
 

@@ -25,6 +25,10 @@ Definitions (Sec. V-B of the CIG-RL paper; the metrics section of docs/design.md
 * Several training seeds of one planner (``pooled_*``): the pooled value over every episode of every
   seed, with a two-level bootstrap interval (resample seeds, then episodes within each drawn seed;
   ``stratified_bootstrap_ratio``), so the interval covers the seed-to-seed spread as well.
+* Paired comparison of A and B when either pools several training seeds (``paired_pooled_comparison``,
+  on ``paired_pooled_difference``): SR_A - SR_B on the scenarios every seed shares, with a two-level
+  paired bootstrap interval (resample the training seeds of A and of B, then the scenario columns, the
+  same for both); the difference is significant at 1 - conf when that interval excludes 0.
 
 Every function returns NaN (and NaN bounds) where a quantity is undefined (e.g. MTD with no success).
 """
@@ -341,6 +345,73 @@ def paired_pooled_difference(a, b, conf: float = 0.95, n_boot: int = DEFAULT_N_B
         reps.append(np.take_along_axis(ma - mb, cols, axis=1).mean(axis=1))
     lo, hi = _percentile_ci(np.concatenate(reps), conf)
     return Estimate(point, lo, hi, n)
+
+
+@dataclass(frozen=True)
+class PooledPairedComparison:
+    """A - B where A and B are each one or more training seeds evaluated on the same scenarios: the
+    seed-aware paired comparison of ``paired_pooled_comparison``."""
+
+    n_shared: int       # scenarios every folder of A and of B has
+    n_seeds_a: int
+    n_seeds_b: int
+    sr_a: float         # pooled over A's seeds, on the shared scenarios
+    sr_b: float
+    sr_diff: Estimate   # ``paired_pooled_difference``: the two-level paired bootstrap interval
+
+    @property
+    def excludes_zero(self) -> bool:
+        """True when the interval of ``sr_diff`` lies wholly above or below 0 (a two-sided bootstrap test
+        at 1 - conf); False when it touches 0 or is undefined."""
+        lo, hi = self.sr_diff.lo, self.sr_diff.hi
+        return not (math.isnan(lo) or math.isnan(hi)) and (lo > 0.0 or hi < 0.0)
+
+
+def paired_pooled_comparison(ids_a, success_a, ids_b, success_b, conf: float = 0.95,
+                             n_boot: int = DEFAULT_N_BOOT, seed: int = DEFAULT_SEED,
+                             same_seeds: bool = False) -> PooledPairedComparison:
+    """SR of A - SR of B, each pooled over its training seeds, paired on the scenarios all of them share.
+
+    The seed-aware counterpart of ``paired_comparison``'s McNemar test: ``paired_pooled_difference`` on
+    the (seeds, shared scenarios) success arrays, so the interval covers the spread between training
+    seeds as well as between scenarios.
+
+    Args:
+        ids_a, success_a: one (n_s,) array of scenario ids (distinct within a seed) and one of bools per
+            training seed of A.
+        ids_b, success_b: the same for B.
+        same_seeds: the s-th seed of A and of B are the same trained model (``paired_pooled_difference``).
+    Returns:
+        The comparison on the scenario ids every seed of A and of B has (others are ignored); NaN
+        values and interval when there is none.
+    """
+    if len(ids_a) != len(success_a) or len(ids_b) != len(success_b):
+        raise ValueError("give one array of scenario ids per array of successes, for A and for B")
+    ids = [np.asarray(i) for i in (*ids_a, *ids_b)]
+    for k, i in enumerate(ids):
+        if np.unique(i).size != i.size:
+            raise ValueError(f"seed {k} of {'A' if k < len(ids_a) else 'B'} has duplicate scenario ids")
+    shared = ids[0] if ids else np.array([])
+    for i in ids[1:]:
+        shared = np.intersect1d(shared, i)
+    shared = np.unique(shared)
+
+    def on_shared(id_list, success_list) -> np.ndarray:
+        rows = []
+        for i, s in zip(id_list, success_list, strict=True):
+            i, s = np.asarray(i), np.asarray(s, dtype=bool)
+            if i.shape != s.shape:
+                raise ValueError(f"scenario ids {i.shape} and successes {s.shape} must have the same shape")
+            order = np.argsort(i, kind="stable")
+            rows.append(s[order][np.searchsorted(i[order], shared)])
+        return np.array(rows, dtype=np.float64).reshape(len(rows), shared.size)
+
+    a, b = on_shared(ids_a, success_a), on_shared(ids_b, success_b)
+    n = int(shared.size)
+    if n == 0 or a.shape[0] == 0 or b.shape[0] == 0:
+        return PooledPairedComparison(n, a.shape[0], b.shape[0], _NAN, _NAN, Estimate(_NAN, _NAN, _NAN, n))
+    diff = paired_pooled_difference(a, b, conf, n_boot, seed, same_seeds=same_seeds)
+    return PooledPairedComparison(n, a.shape[0], b.shape[0], float(a.mean()), float(b.mean()), diff)
 
 
 def pooled_success_rate(successes, conf: float = 0.95, n_boot: int = DEFAULT_N_BOOT,

@@ -6,6 +6,11 @@ bootstrap, decision time as ``metrics.decision_time``.  Several seeds: the poole
 episode of every seed with the two-level (seeds, then scenarios) bootstrap of
 ``metrics.stratified_bootstrap_ratio``.  Everything is memoised per folder, so a folder that appears
 in several tables is computed once per ``make tables``.
+
+The paired test of a row against a reference: ``StatsCache.paired`` (one folder against one folder,
+``metrics.paired_comparison``: the exact McNemar test) and ``StatsCache.paired_pooled`` (folders of
+several training seeds against the reference's, ``metrics.paired_pooled_comparison``: the seed-aware
+two-level paired bootstrap).
 """
 
 from __future__ import annotations
@@ -67,6 +72,7 @@ class StatsCache:
     def __init__(self) -> None:
         self._rows: dict[tuple[str, ...], RowStats] = {}
         self._pairs: dict[tuple[str, str], M.PairedComparison] = {}
+        self._pooled_pairs: dict[tuple, M.PooledPairedComparison] = {}
 
     def row(self, folders) -> RowStats:
         folders = tuple(folders)
@@ -83,3 +89,15 @@ class StatsCache:
             self._pairs[key] = M.paired_comparison(x["scenario_id"], x["success"], x["distance_m"],
                                                    y["scenario_id"], y["success"], y["distance_m"])
         return self._pairs[key]
+
+    def paired_pooled(self, folders, ref_folders, conf: float = 0.95) -> M.PooledPairedComparison:
+        """``metrics.paired_pooled_comparison`` of the seeds ``folders`` (A) against the reference's
+        seeds ``ref_folders`` (B), on the scenarios all of them share."""
+        folders, ref_folders = tuple(folders), tuple(ref_folders)
+        key = (tuple(f.rel for f in folders), tuple(f.rel for f in ref_folders), conf)
+        if key not in self._pooled_pairs:
+            self._pooled_pairs[key] = M.paired_pooled_comparison(
+                [f.df["scenario_id"].to_numpy() for f in folders], [f.df["success"].to_numpy() for f in folders],
+                [f.df["scenario_id"].to_numpy() for f in ref_folders],
+                [f.df["success"].to_numpy() for f in ref_folders], conf=conf)
+        return self._pooled_pairs[key]

@@ -14,11 +14,16 @@ Rules (also stated in each table's notes and in the index):
   short); their seeds are pooled (two-level bootstrap) and each seed is listed below.  An ablation or
   eta variant's row of Tables IV-V follows the same rule within its variant.  Every other trained
   folder is an explanatory row of Table III.
-* **Significance.**  A row's SR is marked † when it differs from the reference at p < 0.05 by the
-  two-sided exact McNemar test on the shared frozen scenarios (``metrics.paired_comparison``).  The
-  reference is CIG-RL's main row on the same env and stop rule, its lowest training seed (one folder,
-  so the test stays paired scenario by scenario).  Rows pooled over seeds are not tested; their seed
-  rows are.  The Markdown files list every test with the paired bootstrap interval of the difference.
+* **Significance.**  A row's SR is marked † when it differs from the reference at p < 0.05.  The
+  reference is CIG-RL's main row on the same env and stop rule.  The test depends on the row's seeds:
+  a row of one results folder (a training-free planner, one training seed, a seed row) takes the
+  two-sided exact McNemar test on the shared frozen scenarios (``metrics.paired_comparison``) against
+  the reference's lowest training seed (one folder against one, paired scenario by scenario); a row
+  pooled over 2 or more training seeds takes the seed-aware paired test against every seed of the
+  reference (``metrics.paired_pooled_comparison``: the 95 % two-level paired bootstrap interval of the
+  SR difference, resampling the training seeds of both and then the shared scenarios, excludes 0), so
+  the spread between training seeds counts.  The reference itself is not tested.  The Markdown files
+  list every test with its interval of the difference.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import __version__
+from .metrics import Estimate
 from .results_catalog import RULES, Catalog, Folder, scan
 from .row_stats import StatsCache
 from .table_render import DAGGER, MISSING, Ours, Paper, Row, Section, Table, Text, render_md, render_tex
@@ -91,6 +97,25 @@ SN = _Metric("sn", "SN", 1.0, 1, "sn")
 CT = _Metric("ct", "CT (ms)", 1e3, 2, "ct_ms")
 
 
+#: The two paired SR tests against the reference (module docstring), as the Markdown lists them.
+MCNEMAR = "exact McNemar"
+SEED_AWARE = "seed-aware (two-level paired bootstrap)"
+
+
+@dataclass(frozen=True)
+class _Test:
+    """One paired SR test of a row (its folders) against the reference (its folders)."""
+
+    row: tuple[Folder, ...]
+    ref: tuple[Folder, ...]
+    kind: str                      # MCNEMAR (one folder each) or SEED_AWARE (a row of 2+ seeds)
+    n_shared: int
+    sr_diff: Estimate              # row - reference, with the test's paired bootstrap interval
+    marked: bool
+    discordant: tuple[int, int] | None = None   # McNemar's (row only, reference only)
+    p: float | None = None                      # McNemar's p
+
+
 @dataclass
 class _Built:
     """A table and the folders its cells rest on (its provenance)."""
@@ -131,6 +156,24 @@ class Builder:
 
     # ------------------------------------------------------------------ cells
 
+    def sr_test(self, rule: str, folders: tuple[Folder, ...]) -> _Test | None:
+        """The paired SR test of a row against the reference (module docstring), or None when there is no
+        reference or the row is the reference: McNemar for one folder, the seed-aware test for 2+ seeds."""
+        ref_group = self.main_group(rule, folders[0].env, "cig_rl")
+        if not ref_group:
+            return None
+        if len(folders) == 1:
+            ref = ref_group[0]
+            if ref.rel == folders[0].rel:
+                return None
+            c = self.stats.paired(folders[0], ref)
+            return _Test(folders, (ref,), MCNEMAR, c.n_shared, c.sr_diff, c.n_shared > 0 and c.mcnemar_p < ALPHA,
+                         (c.a_only, c.b_only), c.mcnemar_p)
+        if {f.rel for f in folders} == {f.rel for f in ref_group}:
+            return None
+        c = self.stats.paired_pooled(folders, ref_group, conf=1.0 - ALPHA)
+        return _Test(folders, ref_group, SEED_AWARE, c.n_shared, c.sr_diff, c.n_shared > 0 and c.excludes_zero)
+
     def _ours(self, b: _Built, rule: str, folders: tuple[Folder, ...], m: _Metric, tag: bool,
               tests: list) -> Ours:
         if not folders:
@@ -139,14 +182,13 @@ class Builder:
             b.used[f.rel] = f
         est = getattr(self.stats.row(folders), m.key)
         mark = ""
-        if m is SR and len(folders) == 1:
-            ref = self.reference(rule, folders[0].env)
-            if ref is not None and ref.rel != folders[0].rel:
-                b.used[ref.rel] = ref
-                c = self.stats.paired(folders[0], ref)
-                if c.n_shared > 0 and c.mcnemar_p < ALPHA:
-                    mark = DAGGER
-                tests.append((folders[0], ref, c))
+        if m is SR:
+            t = self.sr_test(rule, folders)
+            if t is not None:
+                for f in t.ref:
+                    b.used[f.rel] = f
+                mark = DAGGER if t.marked else ""
+                tests.append(t)
         label = ""
         if tag and folders[0].learned:
             label = f"{folders[0].profile}, {_seeds_text([f.seed for f in folders])}"
@@ -211,14 +253,7 @@ class Builder:
         if paper_table:
             notes.append(f"*paper*: the CIG-RL paper's {paper_table} (`paper_tables/paper_numbers.toml`), not ours; "
                          "blank where the paper has no such row.")
-        refs = []
-        for env in envs:
-            r = self.reference(rule, env)
-            refs.append(f"{env}: `{r.rel}`" if r else f"{env}: none (no CIG-RL results yet, so nothing is tested)")
-        notes.append(f"{DAGGER}: the SR differs from the reference at p < {ALPHA:g}, two-sided exact McNemar test on "
-                     "the discordant pairs of the shared frozen scenarios (`metrics.paired_comparison`).  Reference: "
-                     "CIG-RL's main row on the same env, its lowest training seed (" + "; ".join(refs) + ").  "
-                     "The reference itself and rows pooled over seeds are not tested (their seed rows are).")
+        notes.append(self._significance_note(rule, envs))
         notes.append("Main row of a learned planner: its folders `<planner>__<profile>[-seedN]` of the default "
                      "training variant, trained on that env, of the best profile available in the order "
                      + " > ".join(PROFILE_ORDER) + "; their seeds are pooled.")
@@ -226,25 +261,46 @@ class Builder:
             notes.append(f"{MISSING}: no results yet (the cell fills in when its results folder lands).")
         return notes
 
+    def _significance_note(self, rule: str, envs: tuple[str, ...]) -> str:
+        """The † note: which test marks which rows, and the reference of each env (all its seeds)."""
+        refs = []
+        for env in envs:
+            g = self.main_group(rule, env, "cig_rl")
+            if not g:
+                refs.append(f"{env}: none (no CIG-RL results yet, so nothing is tested)")
+            elif len(g) == 1:
+                refs.append(f"{env}: `{g[0].rel}`")
+            else:
+                refs.append(f"{env}: `{g[0].rel}` (lowest seed), with " + ", ".join(f"`{f.rel}`" for f in g[1:])
+                            + " for the seed-aware test")
+        return (f"{DAGGER}: the SR differs from the reference at p < {ALPHA:g}.  "
+                "A row of one results folder (a training-free planner, one training seed, a seed row): two-sided "
+                "exact McNemar test on the discordant pairs of the shared frozen scenarios "
+                "(`metrics.paired_comparison`), against the reference's lowest training seed.  A row pooled over 2 "
+                "or more training seeds: the seed-aware paired test, against every seed of the reference "
+                f"(`metrics.paired_pooled_comparison`): marked when the {100 * (1 - ALPHA):g} % two-level paired "
+                "bootstrap interval of the SR difference (training seeds of the row and of the reference "
+                "resampled, then the shared scenarios, the same for both) excludes 0.  Reference: CIG-RL's main "
+                "row on the same env (" + "; ".join(refs) + ").  The reference itself is not tested.")
+
     @staticmethod
-    def _paired_md(tests: list) -> str:
+    def _paired_md(tests: list[_Test]) -> str:
         if not tests:
             return ""
-        seen, lines = set(), []
-        lines.append("## Paired tests against the reference\n")
-        lines.append("| row folder | reference | n shared | SR row - reference, pp [95 % paired bootstrap] "
-                     "| row only / reference only | exact McNemar p | marked |")
-        lines.append("|---|---|---|---|---|---|---|")
-        for f, ref, c in tests:
-            if (f.rel, ref.rel) in seen:
-                continue
-            seen.add((f.rel, ref.rel))
-            d = c.sr_diff
+        lines = ["## Paired tests against the reference\n",
+                 "| row folder(s) | reference | test | n shared | SR row - reference, pp [95 % paired bootstrap] "
+                 "| row only / reference only | exact McNemar p | marked |",
+                 "|---|---|---|---|---|---|---|---|"]
+        for t in _unique(tests):
+            d = t.sr_diff
             diff = "n/a" if math.isnan(d.value) else \
                 f"{100 * d.value:+.1f} [{100 * d.lo:+.1f}, {100 * d.hi:+.1f}]"
-            marked = DAGGER if c.n_shared > 0 and c.mcnemar_p < ALPHA else ""
-            lines.append(f"| `{f.rel}` | `{ref.rel}` | {c.n_shared} | {diff} | {c.a_only} / {c.b_only} "
-                         f"| {c.mcnemar_p:.2g} | {marked} |")
+            rows = ", ".join(f"`{f.rel}`" for f in t.row)
+            refs = ", ".join(f"`{f.rel}`" for f in t.ref)
+            disc = "n/a" if t.discordant is None else f"{t.discordant[0]} / {t.discordant[1]}"
+            p = "n/a" if t.p is None else f"{t.p:.2g}"
+            lines.append(f"| {rows} | {refs} | {t.kind} | {t.n_shared} | {diff} | {disc} | {p} "
+                         f"| {DAGGER if t.marked else ''} |")
         return "\n".join(lines) + "\n"
 
     # ------------------------------------------------------------------ Table III
@@ -463,8 +519,9 @@ class Builder:
                 r = self.reference(rule, env)
                 refs.append(f"{env} {txt}: `{r.rel}`" if r else f"{env} {txt}: none")
         notes.append(f"{DAGGER}: SR differs from the reference under the same rule at p < {ALPHA:g}, two-sided exact "
-                     "McNemar test on the shared frozen scenarios.  Reference: CIG-RL's main row (lowest seed) under "
-                     "that rule (" + "; ".join(refs) + ").")
+                     "McNemar test on the shared frozen scenarios (every row here is one results folder; a row pooled "
+                     "over training seeds would take the seed-aware test of the other tables).  Reference: CIG-RL's "
+                     "main row (lowest seed) under that rule (" + "; ".join(refs) + ").")
         if any(isinstance(c, Ours) and c.est is None for r in sec.rows for c in r.cells):
             notes.append(f"{MISSING}: no results under one of the rules on that env.")
         skipped = [n for n in self.cat.notes if "stop rule" in n]
@@ -487,6 +544,17 @@ class Builder:
 
 
 # ----------------------------------------------------------------------------- provenance and files
+
+def _unique(tests: list[_Test]) -> list[_Test]:
+    """``tests`` without repeats (a row and reference tested in two tables' cells), first seen first."""
+    seen, out = set(), []
+    for t in tests:
+        key = (tuple(f.rel for f in t.row), tuple(f.rel for f in t.ref))
+        if key not in seen:
+            seen.add(key)
+            out.append(t)
+    return out
+
 
 def incomplete_note(used: dict[str, Folder]) -> str | None:
     """A note naming the folders a table used whose runs are unfinished (cells rest on the rows present)."""
@@ -558,9 +626,12 @@ def _index(built: dict[str, _Built], cat: Catalog) -> str:
               "value beside it.  `—` marks a cell with no results yet.",
               "* Main row of a learned planner: its folders of the default training variant, trained on that env, "
               "of the best profile available (" + " > ".join(PROFILE_ORDER) + "), seeds pooled and listed.",
-              f"* {DAGGER}: SR differs from CIG-RL's main row (its lowest seed) on the same env and stop rule, "
-              f"exact McNemar p < {ALPHA:g} on the paired frozen scenarios; the Markdown files list every test "
-              "with the paired bootstrap interval of the SR difference.",
+              f"* {DAGGER}: SR differs from CIG-RL's main row on the same env and stop rule at p < {ALPHA:g}: a row "
+              "of one results folder by the exact McNemar test on the paired frozen scenarios, against the main "
+              "row's lowest seed; a row pooled over 2 or more training seeds by the seed-aware paired test, "
+              f"against every seed of the main row (its {100 * (1 - ALPHA):g} % two-level paired bootstrap "
+              "interval of the SR difference, training seeds then shared scenarios, excludes 0).  The Markdown "
+              "files list every test with its interval of the SR difference.",
               "* LaTeX: booktabs (`\\toprule`, `\\midrule`, `\\bottomrule`) and `multirow`.", ""]
     if cat.notes:
         lines.append("Results folders skipped:\n")
