@@ -40,15 +40,42 @@ def git_commit() -> str:
         return "unknown"
 
 
+def cpu_kind() -> str:
+    """The processor as the compiled code sees it: LLVM's name for the host CPU (what Numba compiles
+    for) and the widest SIMD target NumPy dispatches to, e.g. ``"znver5 / numpy AVX512_SPR"``.
+
+    Why it is recorded: the same code and seeds give the same rows bit for bit on one kind of CPU, but
+    not across kinds (Numba's vectorised reductions under fastmath and NumPy's SIMD kernels round
+    differently with another vector width), so a row that differs in its last digits on another kind
+    says nothing about the code.  ``scripts/check_reproduces.py`` compares a folder only on the kind
+    that made it."""
+    try:
+        import llvmlite.binding as llvm
+
+        host = llvm.get_host_cpu_name()
+    except Exception:  # noqa: BLE001 - provenance must never fail a run
+        host = platform.machine() or "unknown"
+    try:
+        import numpy
+
+        dispatch = numpy._core._multiarray_umath.__cpu_dispatch__
+        features = numpy._core._multiarray_umath.__cpu_features__
+        widest = [f for f in dispatch if features.get(f)]
+        simd = widest[-1] if widest else "baseline"
+    except Exception:  # noqa: BLE001
+        simd = "unknown"
+    return f"{host} / numpy {simd}"
+
+
 def versions() -> dict:
-    """Versions of the interpreter and the core packages, and the platform string."""
+    """Versions of the interpreter and the core packages, the platform string and the CPU kind."""
     import numba
     import numpy
 
     from . import __version__
 
     return {"python": platform.python_version(), "numpy": numpy.__version__, "numba": numba.__version__,
-            "ste_bench": __version__, "platform": platform.platform()}
+            "ste_bench": __version__, "platform": platform.platform(), "cpu": cpu_kind()}
 
 
 def now_iso() -> str:
