@@ -24,7 +24,8 @@ from pathlib import Path
 
 
 def git_commit() -> str:
-    """HEAD of the checkout that holds this package (``-dirty`` when tracked files changed), or
+    """HEAD of the checkout that holds this package (``-dirty`` when tracked files of the package itself
+    changed: results, docs or scripts being edited say nothing about the code that made a row), or
     ``"unknown"`` when it is not a git checkout or git is missing."""
     try:
         here = Path(__file__).resolve().parent
@@ -33,7 +34,7 @@ def git_commit() -> str:
         commit = out.stdout.strip()
         if out.returncode != 0 or not commit:
             return "unknown"
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", "."], cwd=here,
                                capture_output=True, text=True, timeout=5, check=False)
         return commit + ("-dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
