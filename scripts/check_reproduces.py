@@ -24,6 +24,10 @@ Usage::
     .venv/bin/python scripts/check_reproduces.py results --sample 5     # every folder under results/
     .venv/bin/python scripts/check_reproduces.py results/env1/infotaxis --ids 0,17,999
 
+Rows are bit-identical on one kind of CPU, not across kinds (``provenance.cpu_kind``): a folder whose
+last run recorded another kind is reported as not compared (a folder made before the kind was
+recorded is compared).  CI runs this on every committed folder (``tests/test_committed_rows.py``).
+
 Exit status: 0 when every compared row is identical, 1 when a row differs or a folder cannot be
 rebuilt, 2 on a usage error.  Run it before and after a refactoring that must not change behaviour.
 """
@@ -44,6 +48,7 @@ for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLA
 import numpy as np  # noqa: E402
 
 from ste_bench.envs import EnvSpec  # noqa: E402
+from ste_bench.provenance import cpu_kind  # noqa: E402
 from ste_bench.registry import make_planner  # noqa: E402
 from ste_bench.runner import records  # noqa: E402
 from ste_bench.runner.episode import ROW_COLUMNS, TIMING_COLUMNS, run_episode, warm_up  # noqa: E402
@@ -135,9 +140,21 @@ def _same(a, b) -> bool:
     return str(a) == str(b)
 
 
+class OtherCPU(Exception):
+    """The folder's rows were made on another kind of CPU (``provenance.cpu_kind``): bit-for-bit
+    comparison is not meaningful here (the last digits of vectorised reductions differ by kind)."""
+
+
 def check_folder(folder: Path, k: int, ids: list[int] | None, out=sys.stdout) -> tuple[int, int]:
-    """Re-run ``k`` sampled rows (or ``ids``) of ``folder``; returns (rows compared, rows differing)."""
+    """Re-run ``k`` sampled rows (or ``ids``) of ``folder``; returns (rows compared, rows differing).
+
+    Raises ``OtherCPU`` when the folder's last run recorded a CPU kind other than this machine's (a
+    folder made before the kind was recorded is compared)."""
     manifest = json.loads((folder / records.MANIFEST_NAME).read_text())
+    made_on = (manifest.get("runs") or [{}])[-1].get("versions", {}).get("cpu")
+    if made_on is not None and made_on != cpu_kind():
+        raise OtherCPU(f"made on {made_on}, this machine is {cpu_kind()}; re-score it here with "
+                       "scripts/rescore.py to compare")
     config = manifest["config"]
     env = env_from_manifest(config)
     planner = planner_from_manifest(manifest, env)
@@ -187,17 +204,23 @@ def main(argv: list[str] | None = None) -> int:
         folders += found
     total = bad = 0
     failed: list[str] = []
+    other_cpu: list[str] = []
     for folder in folders:
         try:
             n, b = check_folder(folder, args.sample, ids)
+        except OtherCPU as err:
+            print(f"{folder}: NOT COMPARED: {err}")
+            other_cpu.append(str(folder))
+            continue
         except (CannotRebuild, records.ResultsError, ValueError) as err:
             print(f"{folder}: CANNOT CHECK: {err}")
             failed.append(str(folder))
             continue
         total += n
         bad += b
-    print(f"total: {total - bad}/{total} rows identical over {len(folders) - len(failed)} folders"
-          + (f"; {len(failed)} folders not checked: {', '.join(failed)}" if failed else ""))
+    print(f"total: {total - bad}/{total} rows identical over {len(folders) - len(failed) - len(other_cpu)} folders"
+          + (f"; {len(failed)} folders not checked: {', '.join(failed)}" if failed else "")
+          + (f"; {len(other_cpu)} folders made on another CPU kind, not compared" if other_cpu else ""))
     return 0 if bad == 0 and not failed else 1
 
 

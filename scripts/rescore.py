@@ -52,7 +52,7 @@ def rescore_folder(folder: Path, workers: int, backup: Path) -> str:
     manifest = json.loads((folder / records.MANIFEST_NAME).read_text())
     config = manifest["config"]
     env = env_from_manifest(config)
-    planner = planner_from_manifest(manifest, env)  # refuses a folder whose config cannot be rebuilt
+    planner_from_manifest(manifest, env)  # refuses a folder whose config cannot be rebuilt
     run = manifest["runs"][-1]
     spec = run.get("planner_spec") or config["planner"]["class"]
     given = dict(run.get("planner_config_given") or {})
@@ -81,11 +81,39 @@ def rescore_folder(folder: Path, workers: int, backup: Path) -> str:
             shutil.rmtree(dest)
         shutil.move(str(folder), str(dest))
         shutil.move(str(new), str(folder))
+    _carry_over(dest, folder)
     old = records.load_results(dest)
     now = records.load_results(folder)
     changed = int((old["success"].astype(bool) != now["success"].astype(bool)).sum())
     return (f"{folder}: {len(ids)} rows re-scored in {time.perf_counter() - t0:.0f} s; SR {old['success'].mean():.3f}"
             f" -> {now['success'].mean():.3f} ({changed} outcomes changed)")
+
+
+def write_summary(folder: Path) -> None:
+    """``summary.txt``: what ``ste-bench summary FOLDER`` prints (the scripts that evaluate write it)."""
+    import contextlib
+    import io
+
+    from ste_bench.cli import main as cli_main
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        cli_main(["summary", str(folder)])
+    (folder / "summary.txt").write_text(buf.getvalue())
+
+
+def _carry_over(old: Path, new: Path) -> None:
+    """Files of the old folder besides its rows and manifest: ``summary.txt`` is written again from the
+    new rows; anything else is copied unchanged (and named)."""
+    own = {records.CSV_NAME, records.MANIFEST_NAME, records.LOCK_NAME}
+    for path in sorted(old.iterdir()):
+        if path.name in own:
+            continue
+        if path.name == "summary.txt":
+            write_summary(new)
+        else:
+            shutil.copy2(path, new / path.name)
+            print(f"  {path.name}: copied unchanged into {new}", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -106,3 +106,89 @@ def test_every_information_kernel_calls_only_inline_functions_and_none_is_a_clos
                     f"{name} calls the non-inline kernel {call.func.id}: cached and fresh code would differ"
                 n_dispatcher_calls += 1
     assert n_dispatcher_calls > 0, "no kernel calls another kernel: the check above checked nothing"
+
+
+BELIEF_KERNELS = textwrap.dedent(
+    """
+    import sys
+    import numpy as np
+    from ste_bench.belief.dbscan import dbscan
+    from ste_bench.belief.gmm import fit_weighted_gmm, gmm_state_vector
+    from ste_bench.envs import load_env
+    from ste_bench.runner.episode import make_filter, make_task
+    from ste_bench.sim.scenario import frozen_eval_scenarios
+
+    def belief_kernels(seed=7):
+        out = {}
+        env = load_env("env1")
+        scenario = frozen_eval_scenarios(env)[3]
+        task = make_task(env, scenario)
+        pf = make_filter(task, np.random.default_rng(seed))
+        rng = np.random.default_rng(seed + 1)
+        for t in range(25):  # readings at random points: updates, resamples and MH moves
+            pf.update(rng.uniform(0, 60, 2), float(rng.exponential(2.0)) if t % 3 else 0.0)
+        b = pf.view()
+        out["filter"] = np.concatenate([b.x, b.y, b.q, b.weights, b.mean, b.cov.ravel()])
+        fit = fit_weighted_gmm(b.x, b.y, b.q, b.weights, 3, scales=(60.0, 60.0, 5000.0), n_iter=20)
+        out["gmm"] = gmm_state_vector(fit)
+        pts = np.column_stack([b.x, b.y]) / 60.0
+        res = dbscan(pts, 0.05, 5.0, weights=b.weights * len(b.weights))
+        out["dbscan"] = np.concatenate([res.labels.astype(float), res.core.astype(float)])
+        return out
+
+    if __name__ == "__main__":
+        np.savez(sys.argv[1], **belief_kernels())
+    """
+)
+
+
+@pytest.mark.slow
+def test_the_filter_gmm_and_dbscan_kernels_give_the_same_bits_cold_warm_and_in_process(tmp_path):
+    """The learned planners' encoders (GMM, DBSCAN) and the filter's resample-move call other kernels:
+    with those callees inlined, a cold process, a warm one and this one agree bit for bit (a cold
+    compile of a non-inline callee changed CIG-RL rows in their last digits, and so some outcomes)."""
+    script = tmp_path / "belief_kernels.py"
+    script.write_text(BELIEF_KERNELS)
+    cache = tmp_path / "numba_cache"
+    cold = _score_in_subprocess(script, tmp_path / "cold.npz", cache)
+    warm = _score_in_subprocess(script, tmp_path / "warm.npz", cache)
+    namespace: dict = {}
+    exec(compile(BELIEF_KERNELS, str(script), "exec"), namespace)  # noqa: S102 - our own test code
+    here = namespace["belief_kernels"]()
+    for key in ("filter", "gmm", "dbscan"):
+        assert np.array_equal(cold[key], warm[key]), f"{key}: the cached kernel differs from the fresh one"
+        assert np.array_equal(cold[key], here[key]), f"{key}: this process's kernel differs from a fresh one"
+
+
+def _package_kernels():
+    """(module, kernel name, AST node, module namespace) of every njit function of ste_bench."""
+    import importlib
+
+    import ste_bench
+
+    root = Path(ste_bench.__file__).resolve().parent
+    for path in sorted(root.rglob("*.py")):
+        text = path.read_text()
+        if "njit" not in text:
+            continue
+        parts = path.relative_to(root.parent).with_suffix("").parts
+        module = importlib.import_module(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
+        names = vars(module)
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.FunctionDef) and hasattr(names.get(node.name), "py_func"):
+                yield module.__name__, node.name, node, names
+
+
+def test_every_kernel_of_the_package_calls_only_inline_kernels():
+    """The rule above for every module: a kernel that calls another compiled kernel must have it
+    inlined at Numba's IR level (``inline="always"``), else the cached and the fresh machine code differ."""
+    offenders, n_calls = [], 0
+    for module, name, node, names in _package_kernels():
+        for call in (c for c in ast.walk(node) if isinstance(c, ast.Call) and isinstance(c.func, ast.Name)):
+            target = names.get(call.func.id)
+            if hasattr(target, "py_func") and call.func.id != name:
+                n_calls += 1
+                if target.targetoptions.get("inline") != "always":
+                    offenders.append(f"{module}.{name} calls the non-inline kernel {call.func.id}")
+    assert n_calls > 20, f"only {n_calls} kernel-to-kernel calls found: the scan checked little"
+    assert offenders == [], "\n".join(offenders)

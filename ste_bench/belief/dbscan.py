@@ -119,7 +119,7 @@ def _check(points, eps, min_samples, weights) -> tuple[np.ndarray, np.ndarray, n
     return np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), np.ascontiguousarray(w)
 
 
-@njit(fastmath=False)
+@njit(fastmath=False, inline="always")
 def _find(parent, p):
     root = p
     while parent[root] != root:
@@ -131,7 +131,7 @@ def _find(parent, p):
     return root
 
 
-@njit(fastmath=False)
+@njit(fastmath=False, inline="always")
 def _union(parent, a, b):
     ra = _find(parent, a)
     rb = _find(parent, b)
@@ -142,7 +142,7 @@ def _union(parent, a, b):
             parent[ra] = rb
 
 
-@njit(fastmath=False)
+@njit(fastmath=False, inline="always")
 def _box_d2(x0, x1, y0, y1, u0, u1, v0, v1):
     """Lower and upper bounds of the computed d^2 between a point of box [x0, x1] x [y0, y1] and one of
     box [u0, u1] x [v0, v1] (a point is a box with x0 = x1), exact under monotone rounding."""

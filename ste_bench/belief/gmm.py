@@ -98,7 +98,7 @@ class GMMFit:
 
 
 # --------------------------------------------------------------------------------------------- kernels
-@njit
+@njit(inline="always")
 def _chol3(c, reg):
     """Closed-form Cholesky factor L (lower) of a symmetric 3x3 ``c``: (l00, l10, l20, l11, l21, l22).
 
@@ -115,7 +115,7 @@ def _chol3(c, reg):
     return l00, l10, l20, l11, l21, l22
 
 
-@njit
+@njit(inline="always")
 def _component_logpdf(ux, uy, uq, mean, cov, log_pi, reg, out):
     """out[i] = log pi + log N(u_i | mean, cov), floored at LOGP_FLOOR (branch-free, vectorises)."""
     l00, l10, l20, l11, l21, l22 = _chol3(cov, reg)
@@ -132,7 +132,7 @@ def _component_logpdf(ux, uy, uq, mean, cov, log_pi, reg, out):
         out[i] = max(const - 0.5 * (z0 * z0 + z1 * z1 + z2 * z2), LOGP_FLOOR)
 
 
-@njit
+@njit(inline="always")
 def _logsumexp_rows(logp, active, mx, s, logmix):
     """logmix[i] = log sum_{l active} exp(logp[l, i]); leaves exp(logp - max) in the active rows
     and 1 / sum in ``s``.  Component-outer loops over particles, so every loop vectorises."""
@@ -158,7 +158,7 @@ def _logsumexp_rows(logp, active, mx, s, logmix):
         s[i] = 1.0 / s[i]
 
 
-@njit
+@njit(inline="always")
 def _estep(ux, uy, uq, w, means, covs, pis, reg, logp, active, mx, s, logmix):
     """Weighted mean log-likelihood of the mixture; leaves w_i r_il in ``logp[l, i]``."""
     n_comp = means.shape[0]
@@ -176,7 +176,7 @@ def _estep(ux, uy, uq, w, means, covs, pis, reg, logp, active, mx, s, logmix):
     return ll
 
 
-@njit
+@njit(inline="always")
 def _mstep(ux, uy, uq, wr, means, covs, pis, reg, min_weight, dead):
     """Weighted M-step from ``wr[l, i] = w_i r_il``; components lighter than ``min_weight`` are only
     flagged in ``dead`` (their mean and covariance are left for ``_reseed``)."""
@@ -221,7 +221,7 @@ def _mstep(ux, uy, uq, wr, means, covs, pis, reg, min_weight, dead):
         pis[l] /= total
 
 
-@njit
+@njit(inline="always")
 def _reseed(ux, uy, uq, w, means, covs, pis, dead, pooled, reg, min_weight, logp, mx, s, logmix):
     """Re-seed the ``dead`` components (see the module docstring); returns whether any was.
 
@@ -278,7 +278,7 @@ def _reseed(ux, uy, uq, w, means, covs, pis, dead, pooled, reg, min_weight, logp
     return True
 
 
-@njit
+@njit(inline="always")
 def _copy33(src, dst):
     """dst[:, :] = src for 3x3 arrays (an explicit loop compiles ~3 s faster than slice assignment)."""
     for a in range(3):
@@ -286,7 +286,7 @@ def _copy33(src, dst):
             dst[a, b] = src[a, b]
 
 
-@njit
+@njit(inline="always")
 def _stable_argsort(v):
     """Indices that sort ``v`` ascending, equal values in index order (bottom-up merge sort).
 
@@ -322,7 +322,7 @@ def _stable_argsort(v):
     return idx
 
 
-@njit
+@njit(inline="always")
 def _quantile_init(ux, uy, uq, w, pooled, means, covs, pis, reg):
     """Cold start: split by weighted midpoint quantiles along the dimension of largest variance.
 

@@ -129,7 +129,7 @@ def _update_kernel(px, py, z, x, y, q, k, sigma_env2, beta2, lw_in, hist_ll, lw_
     return 1.0 / ss
 
 
-@njit
+@njit(inline="always")
 def _weighted_std(a, w):
     """Weighted std of (N,) ``a`` under normalised weights ``w`` (two-pass, clamped at 0)."""
     m = 0.0
@@ -142,7 +142,7 @@ def _weighted_std(a, w):
     return math.sqrt(max(v, 0.0))
 
 
-@njit
+@njit(inline="always")
 def _systematic_indices(w, u0, idx):
     """Systematic resampling: idx[j] = first i with cumsum(w)[i] > (u0 + j) / N, u0 in [0, 1)."""
     n = w.shape[0]
@@ -163,7 +163,7 @@ def _systematic_indices(w, u0, idx):
 LOG_BLOCK = 16
 
 
-@njit
+@njit(inline="always")
 def _history_loglik(cx, cy, cq, pos, zs, t_len, k, sigma_env2, beta2, out):
     """out[j] = sum_t log p(z_t | cx[j], cy[j], cq[j]) over the first ``t_len`` readings (Eq. 1 + 3).
 

@@ -16,7 +16,7 @@ from .._arrays import readonly_view
 from .._jit import njit
 
 
-@njit
+@njit(inline="always")
 def _weighted_moments(x, y, q, w, mean, cov):
     """Weighted mean (3,) and covariance (3, 3) of (x, y, q) under normalised ``w`` (two passes).
 
