@@ -1,7 +1,7 @@
 """The one place that sets Numba compilation flags for every kernel in ste-bench.
 
-Why these flags (measured on the 2-core target machine; the numbers are in README.md, section
-"Performance", and the lessons behind them in docs/design.md, section 8):
+Why these flags (measured on the 2-core target machine; the numbers are in docs/performance.md,
+and the lessons behind them in docs/design.md, section 8):
 
 * ``error_model="numpy"``: Numba's default Python error model inserts a zero-division check on every
   ``/``, which blocks SIMD vectorisation of the particle loops.

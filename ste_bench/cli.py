@@ -12,6 +12,8 @@
     ste-bench plot-episode --agent NAME --env ENV --scenario ID [--seed S] [--checkpoint PATH]
                   [--config KEY=VALUE ...] [--env-set KEY=VALUE ...] [--snapshots K] [--out FILE]
     ste-bench figures [--results DIR] [--out DIR] [--only NAME ...]
+    ste-bench audit --agent NAME --env ENV [--variant V] [--profile P] [--seed S] [--episodes N]
+                  [--checkpoint PATH] [--markdown FILE]
 
 ``run`` scores a planner on the first N (default 1000) frozen eval scenarios of the env, or on N fresh
 scenarios of the eval branch drawn with ``--seed S``; rows go to ``DIR/<env>/<planner>[__<variant>]``
@@ -303,6 +305,20 @@ def _cmd_sweep(args) -> int:
     return exit_code(result)
 
 
+def _cmd_audit(args) -> int:
+    from .audit import audit, to_markdown
+    from .envs import load_env
+
+    env = load_env(args.env)
+    result = audit(args.agent, env, variant=args.variant, profile=args.profile, seed=args.seed,
+                   episodes=args.episodes, checkpoint=args.checkpoint, progress=not args.no_progress)
+    text = to_markdown(result)
+    print(text, end="")
+    if args.markdown:
+        Path(args.markdown).write_text(text)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="ste-bench", description="Benchmark source term estimation planners.")
     p.add_argument("--debug", action="store_true",
@@ -405,6 +421,20 @@ def build_parser() -> argparse.ArgumentParser:
     fg.add_argument("--only", action="append", default=None, metavar="NAME",
                     help="make only this figure, repeatable (fig1b, fig4, fig5, fig6, fig7)")
     fg.set_defaults(func=_cmd_figures)
+
+    au = sub.add_parser("audit", help="drive reference behaviours through a learned planner's training env and "
+                                      "show what its reward pays each (no training)")
+    au.add_argument("--agent", required=True, help="a learned planner (see `ste-bench list`)")
+    au.add_argument("--env", required=True, help="env1, env2 (or 1, 2), real_a, real_b, or a .toml path")
+    au.add_argument("--variant", default="default", help="the agent's training variant (default: default)")
+    au.add_argument("--profile", default="short", help="training profile whose filter and step limit to use "
+                                                       "(default short)")
+    au.add_argument("--seed", type=int, default=7, help="eval-branch draw of the validation scenarios (default 7)")
+    au.add_argument("--episodes", type=int, default=60, help="validation scenarios (default 60)")
+    au.add_argument("--checkpoint", default=None, metavar="PATH", help="also drive this trained model")
+    au.add_argument("--markdown", default=None, metavar="FILE", help="also write the Markdown table here")
+    au.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    au.set_defaults(func=_cmd_audit)
     return p
 
 

@@ -39,7 +39,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("checker", "report"),                                     # the contract test; tables, figures
     ("baselines",),                                            # training-free planners
     ("agents",),                                               # learned planners
-    ("sweep",),                                                # table cells: train and evaluate
+    ("sweep", "audit"),                                        # table cells; reward audits
     ("cli",),                                                  # the command line
     ("__main__",),
 )

@@ -85,7 +85,8 @@ def _shi_reward_class() -> type[gym.Wrapper]:
     class ShiReward(gym.Wrapper):
         """Shi's reward on the training env: ``step_reward`` (-1) per step, ``goal_reward`` (+100)
         instead on the step that ends the episode with the goal reached (reason ``converged`` or
-        ``stopped``); the env's own reward is discarded.  ``info`` is the env's."""
+        ``stopped``); the env's own reward is discarded.  ``info`` is the env's, with ``reward_terms``
+        replaced by this reward's (``step`` or ``goal``)."""
 
         def __init__(self, env: STEEnv, step_reward: float, goal_reward: float):
             super().__init__(env)
@@ -94,6 +95,7 @@ def _shi_reward_class() -> type[gym.Wrapper]:
         def step(self, action):
             obs, _, terminated, truncated, info = self.env.step(action)
             goal = info["reason"] in ("converged", "stopped")
+            info["reward_terms"] = {"goal": self.goal_reward} if goal else {"step": self.step_reward}
             return obs, self.goal_reward if goal else self.step_reward, terminated, truncated, info
 
     return ShiReward

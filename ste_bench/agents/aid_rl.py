@@ -159,6 +159,8 @@ def _drive_class() -> type[gym.Wrapper]:
             if readings.shape[0] > self._n:
                 self._max, self._n = max(self._max, float(readings[-1])), readings.shape[0]
             info["new_max"] = bool(new_max)
+            if new_max:
+                info["reward_terms"] = {**info.get("reward_terms", {}), "drive": self.drive}
             return obs, float(reward) + (self.drive if new_max else 0.0), terminated, truncated, info
 
     return HighReadingDrive

@@ -363,7 +363,7 @@ class Builder:
             "Explanatory rows: the reference floors bound what a planner that ignores information gets; the "
             "heading rows show how much a finer action set (CIG-RL and MVG-RDDPG choose any heading) is worth "
             f"to the information planners; the reading-grid rows use the {LEGACY_GRID} instead of ours, which "
-            "covers the whole predictive range (README).",
+            "covers the whole predictive range (docs/results.md, \"Explanatory rows\").",
         ]
         b.table = Table("table3", "Table III: comparison with existing methods (ours beside the paper's)",
                         "SR (%) and MTD (m) per environment; our value with its 95 % interval and count, the "

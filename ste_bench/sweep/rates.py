@@ -10,7 +10,7 @@ from pathlib import Path
 from ..runner import records
 from .spec import Spec
 
-#: Training rate when no training manifest is on disk: README's measured CIG-RL rate on one core.
+#: Training rate when no training manifest is on disk: the measured CIG-RL rate on one core (docs/performance.md).
 DEFAULT_TRAIN_STEPS_PER_S = 75.0
 #: Core-seconds per evaluation episode when no results rows are on disk (Infotaxis env2 here: 0.24).
 DEFAULT_EVAL_S_PER_EPISODE = 0.25

@@ -49,6 +49,7 @@ from .rewards import (
     gmm_information_gain,
     information_term,
     step_reward,
+    step_terms,
 )
 
 
@@ -66,7 +67,10 @@ class STEEnv(gym.Env):
             update (module docstring); None (default): none.
 
     ``info`` of each step: ``reason`` ("converged", "max_steps", "stopped", "out_of_area" or ""), ``is_success``,
-    ``mi``, ``distance``, ``weight``, ``error_m`` (at the end), ``scenario_id``.
+    ``mi``, ``distance``, ``weight``, ``error_m`` (at the end), ``scenario_id``, and ``reward_terms``: the
+    step's reward split by piece (``information``, ``distance``, ``boundary``, ``goal``; scaled like the
+    reward, summing to it up to rounding), which ``ste-bench audit`` adds up.  An agent's reward wrapper
+    replaces or extends them with its own pieces.
     """
 
     metadata = {"render_modes": []}
@@ -137,12 +141,13 @@ class STEEnv(gym.Env):
         info = self._step_info()
         success = self._declare(info, "stopped")
         obs = self.encoder.encode(self.belief, (self.x, self.y))
+        info["reward_terms"] = {"goal": cfg.success_bonus * cfg.scale} if success else {}
         return obs, float(cfg.success_bonus if success else 0.0) * cfg.scale, True, False, info
 
     def _step_info(self) -> dict:
         """A step's ``info`` before anything happened (see the class docstring for the keys)."""
         return {"reason": "", "is_success": False, "mi": 0.0, "distance": 0.0, "weight": 1.0,
-                "refused_move": False, "scenario_id": self._scenario.scenario_id}
+                "refused_move": False, "scenario_id": self._scenario.scenario_id, "reward_terms": {}}
 
     def _declare(self, info: dict, reason: str) -> bool:
         """The episode ends declaring its estimate (a convergence or a stop): ``info`` gets ``reason``,
@@ -163,7 +168,8 @@ class STEEnv(gym.Env):
         info = self._step_info()
         inside = self.task.contains(nx, ny)
         if not inside and cfg.out_of_area_ends_episode:
-            info.update(reason="out_of_area", error_m=self._error())
+            info.update(reason="out_of_area", error_m=self._error(),
+                        reward_terms={"boundary": cfg.out_of_area_penalty * cfg.scale})
             obs = self.encoder.encode(self.belief, (self.x, self.y), last_heading=heading)
             return obs, cfg.out_of_area_penalty * cfg.scale, True, False, info
         # RewardConfig.information_kind: Eq. 16's expected MI now, or the realised GMM gain after the reading.
@@ -184,15 +190,16 @@ class STEEnv(gym.Env):
             weight = adaptive_weight(self.belief.normalised_trace, cfg.trace_floor)
             dist = distance_term((self.x, self.y), self.belief.estimate, self.task, cfg.distance_units)
             reward = step_reward(mi, dist, weight, cfg)
-            info.update(mi=mi, distance=dist, weight=weight)
+            info.update(mi=mi, distance=dist, weight=weight, reward_terms=step_terms(mi, dist, weight, cfg))
         else:
             reward = cfg.out_of_area_penalty
-            info.update(refused_move=True)
+            info.update(refused_move=True, reward_terms={"boundary": cfg.out_of_area_penalty * cfg.scale})
         terminated = truncated = False
         if self.belief.convergence_stat(self.task.convergence_metric) < self.task.convergence_threshold:
             terminated = True
             if self._declare(info, "converged"):
                 reward = cfg.success_bonus
+                info["reward_terms"] = {"goal": cfg.success_bonus * cfg.scale}
         elif self.steps >= self.task.max_steps:
             truncated = True
             info.update(reason="max_steps", error_m=self._error())
@@ -201,6 +208,7 @@ class STEEnv(gym.Env):
             terminated = True
             if self._declare(info, "stopped"):
                 reward = cfg.success_bonus
+                info["reward_terms"] = {"goal": cfg.success_bonus * cfg.scale}
         return obs, float(reward) * cfg.scale, terminated, truncated, info
 
 

@@ -200,6 +200,18 @@ def distance_term(position, estimate, task: Task, units: str = "normalised") -> 
     return math.hypot(dx / (x1 - x0), dy / (y1 - y0))
 
 
+def step_terms(mi: float, distance: float, weight: float, cfg: RewardConfig) -> dict[str, float]:
+    """The pieces of ``step_reward`` times the reward scale, by name (``information``: I times its
+    weight; ``distance``: minus the weighted distance), the pieces the config switches off left out; they
+    sum to ``step_reward(...) * cfg.scale`` up to rounding (what ``ste-bench audit`` reports)."""
+    terms = {}
+    if cfg.information:
+        terms["information"] = cfg.information_weight * mi * cfg.scale
+    if cfg.distance:
+        terms["distance"] = -(weight if cfg.variance_adaptive else 1.0) * distance * cfg.scale
+    return terms
+
+
 def step_reward(mi: float, distance: float, weight: float, cfg: RewardConfig) -> float:
     """r_step of Eq. 19 from its pieces, with the pieces the config switches off removed (and I times
     ``information_weight``: 1.0 * I is I exactly, so the default is Eq. 19 bit for bit)."""

@@ -290,12 +290,18 @@ def _make_env_class():
         def step(self, action):
             obs, _, terminated, truncated, info = super().step(action)
             cfg, z = self.mvg_reward, self.pf.readings
+            terms = {}
             if info["reason"] == "converged":
                 reward = cfg.success_bonus if info["is_success"] else 0.0
+                terms["goal"] = reward
             else:
                 reward = cfg.out_of_area_penalty if info["refused_move"] else 0.0
+                if info["refused_move"]:
+                    terms["boundary"] = cfg.out_of_area_penalty
                 if z[-1] > max(float(z[:-1].max()), 0.0):  # the highest so far starts at 0 (Park's)
                     reward += cfg.new_max_bonus
+                    terms["new_max"] = cfg.new_max_bonus
+            info["reward_terms"] = terms  # Park's pieces replace the env's
             return obs, float(reward), terminated, truncated, info
 
     return MVGEnv
