@@ -1,4 +1,4 @@
-"""Imitation of Infotaxis for CIG-RL's study (issue 10): a labelled variant, NOT the paper's method.
+"""Imitation of Infotaxis for the CIG-RL study (docs/cig_rl_study.md): a labelled variant, NOT the paper's method.
 
 Why it exists: a small MLP cloned from Infotaxis's choices on CIG-RL's own 26-value state reaches
 84-92 % SR where the `short` SAC policies reach 39-59 %, so the state allows far more than SAC learns
@@ -15,10 +15,14 @@ What it does (``CuriositySAC`` with ``imitation_weight`` w > 0):
 * **Expert warm-up**: the uniform-random actions of SAC's warm-up (``learning_starts`` env steps) are
   replaced by the Infotaxis action, as AID-RL replaces its exploration by Entrotaxis.
 * **Auxiliary loss** in the actor's update: ``w * mean|Q(s, pi(s))| * L_imit`` added to SAC's actor
-  loss, with ``L_imit = mean(1 - cos(pi a - h*))`` over the batch (``imitation_loss``; a is the
-  reparameterised SAC action, so the loss pulls the heading and keeps the spread small).  Scaling by
-  the batch's mean |Q| (detached) makes w unit-free, as TD3+BC does: w = 1 weighs imitation like the
-  critic's scale.  The cosine makes a = -1 and a = +1 (the same heading, pi) one target.
+  loss, with ``L_imit = mean(1 - cos(pi a - h*))`` over the batch (``imitation_loss``; a is a
+  reparameterised draw of the actor on the batch, so the loss pulls the heading and keeps the spread
+  small).  Scaling by the batch's mean |Q| (detached) makes w unit-free, as TD3+BC does: w = 1 weighs
+  imitation like the critic's scale.  The cosine makes a = -1 and a = +1 (the same heading, pi) one
+  target.  The term's gradient joins SAC's own actor gradient before the one Adam step, through a step
+  pre-hook of the actor's optimiser (``sac.CuriositySAC._imitation_pre_step``); its draw is its own
+  (SB3's ``SAC.train`` keeps its draw local), so a training now differs from one made when the update
+  was a copy of ``SAC.train`` sharing that draw (the committed imitation checkpoints).
 
 Evaluation is unchanged: the trained actor alone, without Infotaxis.
 """

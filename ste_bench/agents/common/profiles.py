@@ -67,7 +67,7 @@ PROFILES: dict[str, TrainingProfile] = {
     # `short` with a budget of 50,000 env steps (everything else equal, so a `screen` training should be
     # the start of the `short` one of the same seed: SAC's updates do not depend on the budget at a
     # constant learning rate; not tested).  For screening study arms: the training SR of `short`
-    # runs levels off after ~50k steps (issue 10).  ~1/3 of `short`'s time.
+    # runs levels off after ~50k steps (docs/cig_rl_study.md).  ~1/3 of `short`'s time.
     "screen": TrainingProfile("screen", total_steps=50_000, max_episodes=0, learning_starts=5_000,
                               buffer_size=1_000_000, batch_size=256, checkpoint_every=10_000,
                               log_every_episodes=20, n_particles=2000, max_steps=300),
