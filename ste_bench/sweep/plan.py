@@ -114,7 +114,7 @@ def _eval_env_and_scenarios(cell: Cell):
     return env, eval_scenarios(env, cell.episodes, cell.eval_seed, draw_hint="eval_seed in the cell")
 
 
-def _plan_evaluation(unit: Unit, rates: Rates) -> None:
+def plan_evaluation(unit: Unit, rates: Rates) -> None:
     """Bind the evaluation: the planner, its config (a checkpoint's sha256 for a learned one) and the
     results folder, then compare with what is on disk."""
     from ..registry import make_planner
@@ -146,7 +146,7 @@ def _plan_evaluation(unit: Unit, rates: Rates) -> None:
     unit.core_s += todo * s
 
 
-def _fail(unit: Unit, err: BaseException) -> None:
+def fail_unit(unit: Unit, err: BaseException) -> None:
     unit.status = "failed"
     unit.message = " ".join(str(err).split()) or type(err).__name__
 
@@ -163,7 +163,7 @@ def plan(spec: Spec, profile: str | None = None, rates: Rates | None = None) -> 
             why = _unavailable(cell.planner)
         except ValueError as err:  # a malformed path, a module that does not import
             unit = Unit(cell)
-            _fail(unit, err)
+            fail_unit(unit, err)
             units.append(unit)
             continue
         if why:
@@ -173,7 +173,7 @@ def plan(spec: Spec, profile: str | None = None, rates: Rates | None = None) -> 
             learned = planner_class(cell.planner).needs_training
         except ValueError as err:
             unit = Unit(cell)
-            _fail(unit, err)
+            fail_unit(unit, err)
             units.append(unit)
             continue
         seeds = cell.seeds if learned else (None,)
@@ -188,9 +188,9 @@ def plan(spec: Spec, profile: str | None = None, rates: Rates | None = None) -> 
                                          "\"stoch\"); its training config comes from its variant (e.g. "
                                          "variant = \"eta_2.5\")")
                     _plan_training(unit, load_env(cell.env), rates)
-                _plan_evaluation(unit, rates)
+                plan_evaluation(unit, rates)
             except Exception as err:  # noqa: BLE001 - a planning error belongs to its cell only
-                _fail(unit, err)
+                fail_unit(unit, err)
     _mark_duplicates(units)
     return units
 
@@ -222,7 +222,7 @@ def _mark_duplicates(units: list[Unit]) -> None:
             seen[key] = unit.name()
 
 
-def _follow_shared(units: list[Unit]) -> None:
+def follow_shared(units: list[Unit]) -> None:
     """A "shared" unit follows its trainer: failed with it, or trained (then its evaluation binds)."""
     for u in units:
         lead = u.shared_with

@@ -9,7 +9,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from .plan import Unit, _fail, _follow_shared, _plan_evaluation, plan
+from .plan import Unit, fail_unit, follow_shared, plan, plan_evaluation
 from .plan_text import format_plan
 from .rates import Rates, measure_rates
 from .report import report
@@ -82,7 +82,7 @@ def run_sweep(spec: Spec, backend="local", workers: int = 1, profile: str | None
             u.status = "failed"
             u.message = (f"stale: {u.train_detail if u.train_action == 'stale' else u.eval_detail}; rerun with "
                          "--rerun-stale to move it aside and redo it")
-    _follow_shared(units)
+    follow_shared(units)
     todo = [u for u in units if u.status == "planned"
             and (u.train_action in ("train", "resume", "stale") or u.eval_action in ("evaluate", "after training",
                                                                                         "stale"))]
@@ -117,13 +117,13 @@ def _run_trainings(todo: list[Unit], backend, result: SweepResult, bar) -> None:
     for i, _directory, err in backend.run_each(train_cell, calls):
         u = trains[i]
         if err is not None:
-            _fail(u, err)
+            fail_unit(u, err)
             u.message = f"training failed: {u.message}"
             bar.update()
             continue
         result.trained += 1
         u.train_action = "skip"
-    _follow_shared(todo)
+    follow_shared(todo)
 
 
 def _run_evaluations(todo: list[Unit], backend, workers: int, rates: Rates, result: SweepResult, bar) -> None:
@@ -135,7 +135,7 @@ def _run_evaluations(todo: list[Unit], backend, workers: int, rates: Rates, resu
         bar.set_postfix_str(u.name()[:40])
         try:
             if u.eval_action == "after training":
-                _plan_evaluation(u, rates)  # the checkpoint exists now: bind its sha256
+                plan_evaluation(u, rates)  # the checkpoint exists now: bind its sha256
             if u.eval_action == "stale":
                 moved = _move_aside(u.eval_dir)
                 print(f"sweep: moved the stale results {u.eval_dir} aside to {moved.name}", file=sys.stderr)
@@ -150,5 +150,5 @@ def _run_evaluations(todo: list[Unit], backend, workers: int, rates: Rates, resu
         except (KeyboardInterrupt, SystemExit):
             raise
         except Exception as err:  # noqa: BLE001 - one cell's failure never stops the others
-            _fail(u, err)
+            fail_unit(u, err)
         bar.update()
