@@ -153,13 +153,27 @@ def run_behaviour(trainer, env_spec: EnvSpec, scenarios: list[Scenario], label: 
     return BehaviourAudit(label, episodes)
 
 
+def _nested(overrides: dict) -> dict:
+    """``{"reward.trace_floor": 1.0}`` -> ``{"reward": {"trace_floor": 1.0}}``."""
+    out: dict = {}
+    for dotted, value in overrides.items():
+        node = out
+        *path, last = dotted.split(".")
+        for key in path:
+            node = node.setdefault(key, {})
+        node[last] = value
+    return out
+
+
 def audit(agent: str, env_spec: EnvSpec, variant: str = "default", profile: str = "short", seed: int = 7,
           episodes: int = 60, checkpoint: str | None = None, behaviours=REFERENCE_BEHAVIOURS,
-          progress: bool = False) -> AuditResult:
+          progress: bool = False, overrides: dict | None = None) -> AuditResult:
     """Audit ``agent``'s training reward (variant ``variant``) on ``episodes`` validation scenarios of
     ``env_spec`` (the eval branch drawn with ``seed``, never the frozen set), in the training env of
     ``profile`` (its particle count and step limit).  ``checkpoint`` adds that trained model as a
-    behaviour (label ``checkpoint``).
+    behaviour (label ``checkpoint``).  ``overrides`` (``{"reward.trace_floor": 1.0}``: dotted field
+    paths of the agent's config) audit a reading of the reward that no variant names yet, the way to
+    search what a paper leaves open before a variant is made of it.
 
     Raises:
         ValueError: an unknown agent, variant or profile, a planner that is not learned, or a
@@ -177,6 +191,11 @@ def audit(agent: str, env_spec: EnvSpec, variant: str = "default", profile: str 
         raise ValueError(f"--seed {seed} must be >= 0")
     prof = get_profile(profile)
     trainer = cls(variant=variant)
+    if overrides:
+        from .agents.common.configs import apply_overrides, check_config
+
+        trainer.cfg = apply_overrides(trainer.cfg, _nested(overrides))
+        check_config(trainer.cfg)
     gamma = float(trainer.cfg.gamma)
     train_env = env_spec.replace(n_particles=prof.n_particles, max_steps=prof.max_steps)
     scenarios = sample_scenarios(train_env, episodes, seed=seed)
@@ -184,7 +203,8 @@ def audit(agent: str, env_spec: EnvSpec, variant: str = "default", profile: str 
     if checkpoint is not None:
         todo.append(("checkpoint", make_planner(agent, checkpoint=checkpoint)))
     result = [run_behaviour(trainer, train_env, scenarios, label, planner, gamma, progress) for label, planner in todo]
-    return AuditResult(trainer.name, trainer.variant, env_spec.name, prof.name, gamma, seed, result)
+    label = trainer.variant + "".join(f" {k}={v}" for k, v in sorted((overrides or {}).items()))
+    return AuditResult(trainer.name, label, env_spec.name, prof.name, gamma, seed, result)
 
 
 def _ci(est, digits: int = 1) -> str:

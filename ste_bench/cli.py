@@ -13,7 +13,7 @@
                   [--config KEY=VALUE ...] [--env-set KEY=VALUE ...] [--snapshots K] [--out FILE]
     ste-bench figures [--results DIR] [--out DIR] [--only NAME ...]
     ste-bench audit --agent NAME --env ENV [--variant V] [--profile P] [--seed S] [--episodes N]
-                  [--checkpoint PATH] [--markdown FILE]
+                  [--checkpoint PATH] [--set FIELD=VALUE ...] [--markdown FILE]
 
 ``run`` scores a planner on the first N (default 1000) frozen eval scenarios of the env, or on N fresh
 scenarios of the eval branch drawn with ``--seed S``; rows go to ``DIR/<env>/<planner>[__<variant>]``
@@ -310,8 +310,10 @@ def _cmd_audit(args) -> int:
     from .envs import load_env
 
     env = load_env(args.env)
+    overrides = parse_config(args.set, "--set")
     result = audit(args.agent, env, variant=args.variant, profile=args.profile, seed=args.seed,
-                   episodes=args.episodes, checkpoint=args.checkpoint, progress=not args.no_progress)
+                   episodes=args.episodes, checkpoint=args.checkpoint, progress=not args.no_progress,
+                   overrides=overrides)
     text = to_markdown(result)
     print(text, end="")
     if args.markdown:
@@ -432,6 +434,8 @@ def build_parser() -> argparse.ArgumentParser:
     au.add_argument("--seed", type=int, default=7, help="eval-branch draw of the validation scenarios (default 7)")
     au.add_argument("--episodes", type=int, default=60, help="validation scenarios (default 60)")
     au.add_argument("--checkpoint", default=None, metavar="PATH", help="also drive this trained model")
+    au.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                    help="audit another reading of the agent's config, e.g. reward.trace_floor=1.0 (repeatable)")
     au.add_argument("--markdown", default=None, metavar="FILE", help="also write the Markdown table here")
     au.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
     au.set_defaults(func=_cmd_audit)

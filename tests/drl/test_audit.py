@@ -79,3 +79,15 @@ def test_the_audit_refuses_bad_input_in_one_line(capsys):
     assert "--episodes 0 must be >= 1" in capsys.readouterr().err
     assert main(["audit", "--agent", "cig_rl", "--env", "1", "--profile", "huge"]) == 2
     assert "huge" in capsys.readouterr().err
+
+
+def test_a_reading_of_the_reward_is_audited_through_set(capsys):
+    spec = SPEC
+    base = audit("cig_rl", spec, profile="smoke", seed=3, episodes=2, behaviours=(("infotaxis", "infotaxis", {}),))
+    scaled = audit("cig_rl", spec, profile="smoke", seed=3, episodes=2, behaviours=(("infotaxis", "infotaxis", {}),),
+                   overrides={"reward.scale": 2.0})
+    assert scaled.variant == "default reward.scale=2.0"
+    for a, b in zip(base.behaviours[0].episodes, scaled.behaviours[0].episodes, strict=True):
+        assert b.undiscounted == pytest.approx(2.0 * a.undiscounted)  # the same episode, every reward doubled
+    assert main(["audit", "--agent", "cig_rl", "--env", "1", "--set", "reward.no_such=1"]) == 2
+    assert "no_such" in capsys.readouterr().err
