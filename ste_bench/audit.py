@@ -207,6 +207,21 @@ def audit(agent: str, env_spec: EnvSpec, variant: str = "default", profile: str 
     return AuditResult(trainer.name, label, env_spec.name, prof.name, gamma, seed, result)
 
 
+def to_dict(result: AuditResult) -> dict:
+    """The audit as plain data (``--json``): per behaviour its SR, returns and term means with their
+    intervals, and the ranking check."""
+    rows = {}
+    for b in result.behaviours:
+        sr, disc, undisc = (success_rate(b.column("success").astype(bool)), bootstrap_mean(b.column("discounted")),
+                            bootstrap_mean(b.column("undiscounted")))
+        rows[b.label] = {"sr": [sr.value, sr.lo, sr.hi], "discounted": [disc.value, disc.lo, disc.hi],
+                         "undiscounted": [undisc.value, undisc.lo, undisc.hi], "terms": b.term_means(),
+                         "episodes": len(b.episodes)}
+    return {"agent": result.agent, "variant": result.variant, "env": result.env, "profile": result.profile,
+            "gamma": result.gamma, "seed": result.seed, "behaviours": rows,
+            "ranking": [{"a": a, "b": b, "diff": [v, lo, hi]} for a, b, v, lo, hi in result.ranking()]}
+
+
 def _ci(est, digits: int = 1) -> str:
     return f"{est.value:.{digits}f} [{est.lo:.{digits}f}, {est.hi:.{digits}f}]"
 
@@ -236,4 +251,4 @@ def to_markdown(result: AuditResult) -> str:
 
 
 __all__ = ["REFERENCE_BEHAVIOURS", "AuditResult", "BehaviourAudit", "EpisodeAudit", "action_for", "audit",
-           "run_behaviour", "to_markdown"]
+           "run_behaviour", "to_dict", "to_markdown"]

@@ -13,7 +13,7 @@
                   [--config KEY=VALUE ...] [--env-set KEY=VALUE ...] [--snapshots K] [--out FILE]
     ste-bench figures [--results DIR] [--out DIR] [--only NAME ...]
     ste-bench audit --agent NAME --env ENV [--variant V] [--profile P] [--seed S] [--episodes N]
-                  [--checkpoint PATH] [--set FIELD=VALUE ...] [--markdown FILE]
+                  [--checkpoint PATH] [--set FIELD=VALUE ...] [--markdown FILE] [--json FILE]
 
 ``run`` scores a planner on the first N (default 1000) frozen eval scenarios of the env, or on N fresh
 scenarios of the eval branch drawn with ``--seed S``; rows go to ``DIR/<env>/<planner>[__<variant>]``
@@ -306,7 +306,9 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_audit(args) -> int:
-    from .audit import audit, to_markdown
+    import json
+
+    from .audit import audit, to_dict, to_markdown
     from .envs import load_env
 
     env = load_env(args.env)
@@ -318,6 +320,8 @@ def _cmd_audit(args) -> int:
     print(text, end="")
     if args.markdown:
         Path(args.markdown).write_text(text)
+    if args.json:
+        Path(args.json).write_text(json.dumps(to_dict(result), indent=1) + "\n")
     return 0
 
 
@@ -437,6 +441,7 @@ def build_parser() -> argparse.ArgumentParser:
     au.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                     help="audit another reading of the agent's config, e.g. reward.trace_floor=1.0 (repeatable)")
     au.add_argument("--markdown", default=None, metavar="FILE", help="also write the Markdown table here")
+    au.add_argument("--json", default=None, metavar="FILE", help="also write the numbers as JSON here")
     au.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
     au.set_defaults(func=_cmd_audit)
     return p
