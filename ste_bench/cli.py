@@ -8,7 +8,7 @@
     ste-bench list
     ste-bench summary DIR
     ste-bench compare DIR_A DIR_B
-    ste-bench tables [--results DIR] [--out DIR] [--paper FILE]
+    ste-bench tables [--results DIR] [--out DIR] [--paper FILE] [--skip-bad] [--allow-fewer]
     ste-bench plot-episode --agent NAME --env ENV --scenario ID [--seed S] [--checkpoint PATH]
                   [--config KEY=VALUE ...] [--env-set KEY=VALUE ...] [--snapshots K] [--out FILE]
     ste-bench figures [--results DIR] [--out DIR] [--only NAME ...]
@@ -16,6 +16,14 @@
 ``run`` scores a planner on the first N (default 1000) frozen eval scenarios of the env, or on N fresh
 scenarios of the eval branch drawn with ``--seed S``; rows go to ``DIR/<env>/<planner>[__<variant>]``
 (default DIR: ``results/`` of the current directory) and an interrupted run resumes when rerun.
+
+``summary`` reads and checks every folder first (a manifest beside each episodes.csv; every row of the
+folder's env, planner and variant, with a known ``reason``) and prints only when all pass.  ``tables``
+writes nothing unless ``--results`` holds usable results, no results folder is bad (unreadable, or with
+another folder's manifest or rows: ``--skip-bad`` leaves them out), ``--paper`` is the paper's numbers,
+and no table fills fewer cells than the one it replaces (``--allow-fewer`` writes it, listing each cell
+that goes); it names every results folder it skips.  ``sweep`` checks every field of the spec before
+anything runs (``sweep/spec.py``).
 
 Every error gives ONE line on stderr, ``ste-bench: error: <what> ...<the fix>``, and leaves existing
 results untouched: exit 2 for bad input, 1 when the planner's code failed (the rows before it are kept).
@@ -159,7 +167,7 @@ def _cmd_list(args) -> int:
 
 def _cmd_summary(args) -> int:
     from .report.console import print_summary
-    from .runner.records import find_results, load_results, read_manifest
+    from .runner.records import MANIFEST_NAME, find_results, load_results, read_manifest
 
     path = Path(args.dir)
     if not path.exists():
@@ -167,15 +175,22 @@ def _cmd_summary(args) -> int:
     files = find_results(path)
     if not files:
         raise ValueError(f"no episodes.csv at or below {path}; give a results folder written by `ste-bench run`")
-    for i, csv_path in enumerate(files):
+    # Every folder is read and checked before anything is printed: a bad one is one line, no partial output.
+    loaded = []
+    for csv_path in files:
         d = csv_path.parent
+        manifest = read_manifest(d)
+        if manifest is None:
+            raise ValueError(f"{csv_path} has no {MANIFEST_NAME} beside it, so its config (env, success radius) "
+                             "is unknown; summarise a folder written by `ste-bench run`, or rerun the evaluation "
+                             "into a new --out")
         try:
-            df = load_results(csv_path)
-            manifest = read_manifest(d)
-            radius = manifest["config"]["env"]["spec"]["success_radius"] if manifest else float("nan")
-        except (KeyError, TypeError) as err:
+            radius = float(manifest["config"]["env"]["spec"]["success_radius"])
+        except (KeyError, TypeError, ValueError) as err:
             raise ValueError(f"cannot summarise {d}: its manifest lacks {err}; rerun `ste-bench run` into a "
                              "new --out") from None
+        loaded.append((d, load_results(csv_path, manifest["config"]), radius))  # rows of another folder: refused
+    for i, (d, df, radius) in enumerate(loaded):
         name = f"{df['planner'].iloc[0]} on {df['env'].iloc[0]}" if len(df) else d.name
         if i:
             print()
@@ -193,8 +208,9 @@ def _cmd_compare(args) -> int:
         path = Path(d)
         if not (path / CSV_NAME).is_file():
             raise ValueError(f"{path} has no {CSV_NAME}; give two results folders written by `ste-bench run`")
-        frames.append(load_results(path))
-        sources.append((read_manifest(path) or {}).get("config", {}).get("scenarios"))
+        config = (read_manifest(path) or {}).get("config")
+        frames.append(load_results(path, config))
+        sources.append((config or {}).get("scenarios"))
     a, b = frames
     # Scenario ids pair episodes only within one draw (the frozen set, or one --seed).
     if sources[0] != sources[1]:
@@ -288,17 +304,29 @@ def _cmd_tables(args) -> int:
     from .report.tables import make_tables
 
     t0 = time.perf_counter()
-    paths = make_tables(args.results, args.out, args.paper)
-    print(f"{len(paths)} files in {args.out}/ from {args.results}/ ({time.perf_counter() - t0:.1f} s): "
-          + ", ".join(p.name for p in paths))
+    run = make_tables(args.results, args.out, args.paper, skip_bad=args.skip_bad, allow_fewer=args.allow_fewer)
+    for skip in run.skipped:
+        why = " (bad; --skip-bad)" if skip.bad else ""
+        print(f"skipped {skip.rel}{why}: {skip.reason}")
+    for cell in run.lost:
+        print(f"cell gone: {cell}")
+    print(f"{len(run.paths)} files in {args.out}/ from {run.n_folders} results folders in {args.results}/ "
+          f"({len(run.skipped)} skipped, {time.perf_counter() - t0:.1f} s): " + ", ".join(p.name for p in run.paths))
     return 0
 
 
 def _cmd_sweep(args) -> int:
+    from .agents.common.profiles import get_profile
     from .sweep import exit_code, run_sweep
     from .sweep.spec import load_spec
 
-    result = run_sweep(load_spec(args.spec), backend=args.backend, workers=args.workers, profile=args.profile,
+    spec = load_spec(args.spec)  # every field checked: a bad one is refused before anything runs
+    if args.profile is not None:
+        try:
+            get_profile(args.profile)
+        except ValueError as err:
+            raise ValueError(f"--profile: {err}") from None
+    result = run_sweep(spec, backend=args.backend, workers=args.workers, profile=args.profile,
                        dry_run=args.dry_run, rerun_stale=args.rerun_stale, progress=not args.no_progress)
     return exit_code(result)
 
@@ -380,6 +408,13 @@ def build_parser() -> argparse.ArgumentParser:
     tb.add_argument("--out", default="paper_tables", help="output folder (default: ./paper_tables)")
     tb.add_argument("--paper", default="paper_tables/paper_numbers.toml", metavar="FILE",
                     help="the paper's numbers (default: ./paper_tables/paper_numbers.toml)")
+    tb.add_argument("--skip-bad", action="store_true",
+                    help="leave out (and name) results folders that do not read or are not their own "
+                         "(truncated, binary or header-only episodes.csv, a missing or foreign manifest, a "
+                         "dangling symlink) instead of refusing to write anything")
+    tb.add_argument("--allow-fewer", action="store_true",
+                    help="write tables even when they fill fewer cells than the ones in --out (every cell "
+                         "that goes is listed)")
     tb.set_defaults(func=_cmd_tables)
 
     pe = sub.add_parser("plot-episode", help="draw one episode of a planner (path, readings, particles, estimate)")

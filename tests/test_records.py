@@ -9,14 +9,15 @@ from ste_bench.runner import records
 from ste_bench.runner.episode import ROW_COLUMNS, run_episode
 from ste_bench.runner.records import ResultsError
 from ste_bench.sim.scenario import frozen_eval_scenarios
-from tests.planners_for_tests import Circler, ConstantHeading
+from tests.planners_for_tests import ConstantHeading
 
 ENV = load_env("env1").replace(n_particles=100, max_steps=5)
 
 
 @pytest.fixture(scope="module")
 def rows():
-    return [run_episode(Circler(), ENV, s) for s in frozen_eval_scenarios(ENV)[:3]]
+    """Rows of the planner the folders below are bound to (a row of another planner is another folder's)."""
+    return [run_episode(ConstantHeading(), ENV, s) for s in frozen_eval_scenarios(ENV)[:3]]
 
 
 def _config(**planner_cfg):

@@ -53,7 +53,7 @@ def test_paper_spec_lists_every_table_cell():
     ("[[cells]]\nplanner = 'infotaxis'\nepisode = 3\n", r"cell 1 \(infotaxis\): unknown key\(s\) episode"),
     ("[[cells]]\nplanner = 'infotaxis'\nseeds = [-1]\n", "seed -1 must be >= 0"),
     ("[[cells]]\nplanner = 'infotaxis'\nenv = 'env1'\nenvs = ['env2']\n", "give env or envs, not both"),
-    ("[[cells]]\nplanner = 'infotaxis'\nconfig = 3\n", "config = 3 must be a table"),
+    ("[[cells]]\nplanner = 'infotaxis'\nconfig = 3\n", r"config must be a table, e\.g\. .* got an integer \(3\)"),
     ("[[cells]]\nenv = 'env1'\n", "needs planner"),
     ("[defaults]\nworkers = 2\n[[cells]]\nplanner = 'x'\n", r"\[defaults\]: unknown key\(s\) workers"),
     ("[[cells]\n", "not valid TOML"),
@@ -67,7 +67,8 @@ def test_a_malformed_spec_is_refused_in_one_line(tmp_path, body, match):
 def test_a_malformed_spec_through_the_cli_is_bad_input(tmp_path, capsys):
     assert main(["sweep", "--spec", str(_spec(tmp_path, "[[cells]]\nplanner = 1\n"))]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("ste-bench: error: spec ") and "planner = 1 must be a string" in err[0]
+    assert len(err) == 1 and err[0].startswith("ste-bench: error: spec ")
+    assert "planner must be a string, got an integer" in err[0]
 
 
 # ----------------------------------------------------------------------------- a smoke sweep
@@ -89,8 +90,7 @@ def test_smoke_sweep_trains_evaluates_resumes_and_a_bad_cell_fails_once(tmp_path
     bad = """
     [[cells]]
     table = "bad"
-    planner = "cig_rl"
-    variant = "no_such_variant"
+    planner = "tests.planners_for_tests:NoSuchPlanner"
 
     [[cells]]
     table = "bad"
@@ -112,16 +112,15 @@ def test_smoke_sweep_trains_evaluates_resumes_and_a_bad_cell_fails_once(tmp_path
     dry = capsys.readouterr().out
     assert not (out / "env1" / "infotaxis").exists()  # a dry run runs nothing
     assert "random_heading env1" in dry and "evaluate (2 of 4 episodes)" in dry
-    assert "not_a_planner_yet env1" in dry and "not available yet" in dry  # a name never registered
     assert "train (60 steps)" in dry and "after training (4 episodes)" in dry
-    assert dry.count("FAILS:") == 2 and "unknown cig_rl variant 'no_such_variant'" in dry
+    assert dry.count("FAILS:") == 2 and "has no class 'NoSuchPlanner'" in dry
     assert "core-hours" in dry
 
     assert main(["sweep", "--spec", str(spec), "--profile", "tiny", "--no-progress"]) == 1
     first = capsys.readouterr().out
     summary = first[first.index("sweep done:"):]
-    assert "1 trained, 6 evaluated" in summary and "1 not available yet, 2 failed" in summary
-    assert summary.count("FAILED") == 2 and "n_headings" in summary and "no_such_variant" in summary
+    assert "1 trained, 6 evaluated" in summary and "0 not available here, 2 failed" in summary
+    assert summary.count("FAILED") == 2 and "n_headings" in summary and "NoSuchPlanner" in summary
     for leaf in ("env1/infotaxis", "env1/infotaxis__h8", "env1/random_heading", "env1/cig_rl__tiny",
                  "stop_1m/env1/head_to_estimate"):
         rows = records.load_results(out / leaf)

@@ -32,7 +32,7 @@ PAPER = HERE.parent / "paper_tables" / "paper_numbers.toml"
 
 @pytest.fixture(scope="module")
 def built() -> dict[str, str]:
-    return T.build(FIXTURE, T.load_paper(PAPER))
+    return T.build(FIXTURE, T.load_paper(PAPER), skip_bad=True)  # env1/mislabelled is another folder's
 
 
 def test_fixture_renders_to_the_golden_files(built):
@@ -52,8 +52,13 @@ def test_fixture_renders_to_the_golden_files(built):
 def test_cli_writes_the_same_files_and_only_its_own(tmp_path, capsys):
     (tmp_path / "figures").mkdir()
     (tmp_path / "figures" / "keep.png").write_bytes(b"x")
-    assert main(["tables", "--results", str(FIXTURE), "--out", str(tmp_path), "--paper", str(PAPER)]) == 0
-    assert "11 files" in capsys.readouterr().out
+    assert main(["tables", "--results", str(FIXTURE), "--out", str(tmp_path), "--paper", str(PAPER), "--skip-bad"]) == 0
+    out = capsys.readouterr().out
+    assert "11 files" in out
+    # Every skipped folder is named on the console with its reason, the bad one marked.
+    assert "skipped env1/mislabelled (bad; --skip-bad): its manifest says planner 'infotaxis'" in out
+    assert "skipped stop_1m/env1/entrotaxis: its manifest's stop rule is position_std_m < 0.1" in out
+    assert "skipped env1/infotaxis__h16: its name promises {'n_headings': 16}" in out
     for p in GOLDEN.iterdir():
         assert (tmp_path / p.name).read_text(encoding="utf-8") == p.read_text(encoding="utf-8")
     assert (tmp_path / "figures" / "keep.png").read_bytes() == b"x"
@@ -62,7 +67,7 @@ def test_cli_writes_the_same_files_and_only_its_own(tmp_path, capsys):
 def test_output_depends_on_the_files_not_on_where_they_lie(tmp_path, built):
     copy = tmp_path / "elsewhere" / "res"
     shutil.copytree(FIXTURE, copy)
-    assert T.build(copy, T.load_paper(PAPER)) == built
+    assert T.build(copy, T.load_paper(PAPER), skip_bad=True) == built
 
 
 def test_provenance_header_names_folders_hashes_and_commits(built):
@@ -106,7 +111,7 @@ def test_a_better_profile_becomes_the_main_row(tmp_path):
     (d / "manifest.json").write_text(json.dumps(m))
     (d / "episodes.csv").write_text((d / "episodes.csv").read_text().replace(",smoke,", ",paper,"))
     d.rename(root / "env1" / "cig_rl__paper")
-    out = T.build(root, T.load_paper(PAPER))
+    out = T.build(root, T.load_paper(PAPER), skip_bad=True)
     cig = next(x for x in out["table3.md"].splitlines() if x.startswith("| CIG-RL |"))
     assert "n=20; paper, seed 0" in cig
     assert "(env1: `env1/cig_rl__paper`;" in out["table3.md"]  # the reference follows the main row

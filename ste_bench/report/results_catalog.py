@@ -3,7 +3,8 @@
 A results root (``results/``) holds ``<env>/<planner>[__<label>]/`` folders under the env's own stop
 rule and ``stop_1m/<env>/...`` folders made with ``--env-set convergence_threshold=1.0``.  ``scan``
 reads every folder of the envs asked for under one rule and returns a ``Folder`` per usable folder
-plus a note per refused one.  A folder is used only when its manifest agrees with where it lies:
+plus a ``Skip`` (with its one-line reason) per refused one.  A folder is used only when it reads and its
+manifest agrees with where it lies:
 
 * the manifest's env name is the env folder's name, and its planner name and variant label give the
   folder's name (``planner`` for the default variant, ``planner__label`` otherwise);
@@ -11,8 +12,15 @@ plus a note per refused one.  A folder is used only when its manifest agrees wit
 * the stop rule in ``manifest.json["config"]["env"]["spec"]`` is the one the root stands for (the
   env preset's rule under ``results/<env>/``, ``position_std_m < 1.0`` under ``results/stop_1m/``),
   read from the manifest rather than trusted from the folder name;
-* ``episodes.csv`` reads cleanly (a truncated final row, from a run still writing or killed, is
-  refused with a note; rerun the evaluation or ``--repair`` it) and holds at least one row.
+* ``episodes.csv`` reads cleanly (no truncated final row, from a run still writing or killed: rerun
+  the evaluation or ``--repair`` it; no binary or foreign file, no duplicate scenario id, no row of
+  another folder) and holds at least one row.
+
+A refused folder is either *bad* (``Skip.bad``: it cannot be read, or its files are not its own: a
+missing, unreadable or foreign manifest, another folder's manifest or rows, a corrupt, truncated or
+header-only episodes.csv, a dangling symlink), which `ste-bench tables` refuses unless ``--skip-bad``,
+or merely *not for these tables* (other scenarios, another stop rule; a folder moved aside by
+``sweep --rerun-stale``), which is left out and named.
 
 Nothing here depends on the clock or the current checkout: a ``Folder`` is a pure function of the
 folder's files, which is what lets CI check committed tables against committed results.
@@ -24,7 +32,7 @@ import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..runner.records import CSV_NAME, ResultsError, load_results, read_manifest
+from ..runner.records import CSV_NAME, MANIFEST_NAME, ResultsError, load_results, read_manifest
 
 #: Where each stop rule's folders live under the results root, and the rule itself (None: the env
 #: preset's own rule).
@@ -76,44 +84,71 @@ def _preset_rule(env: str) -> tuple[str, float] | None:
     return spec.convergence_metric, float(spec.convergence_threshold)
 
 
-def describe(path: Path, rel: str, env: str, rule: str) -> tuple[Folder | None, str | None]:
-    """(the Folder, None) when ``path`` is usable under ``rule``, else (None, a one-line note)."""
+@dataclass(frozen=True)
+class Skip:
+    """A results folder left out of the tables, and why (one line)."""
+
+    rel: str                 # path under the results root
+    reason: str
+    bad: bool = False        # it cannot be read or is not its own: `tables` refuses it unless --skip-bad
+
+    @property
+    def note(self) -> str:
+        return f"`{self.rel}`: skipped, {self.reason}"
+
+
+#: The mark of a folder that ``sweep --rerun-stale`` moved aside (``<folder>.stale-<time>``).
+STALE_MARK = ".stale-"
+
+
+def describe(path: Path, rel: str, env: str, rule: str) -> tuple[Folder | None, Skip | None]:
+    """(the Folder, None) when ``path`` is usable under ``rule``, else (None, why it is skipped)."""
+    if STALE_MARK in path.name:
+        return None, Skip(rel, "it was moved aside by `ste-bench sweep --rerun-stale` (a folder bound to an "
+                               "older config)")
     try:
         manifest = read_manifest(path)
     except ResultsError as err:
-        return None, f"`{rel}`: skipped, its manifest does not read ({err})"
+        return None, Skip(rel, f"its manifest does not read ({err})", bad=True)
     if manifest is None:
-        return None, f"`{rel}`: skipped, it has no manifest.json, so its config is unknown"
+        return None, Skip(rel, f"it has no {MANIFEST_NAME}, so its config is unknown", bad=True)
     config = manifest["config"]
-    spec = (config.get("env") or {}).get("spec") or {}
-    planner = config.get("planner") or {}
+    spec = config.get("env") if isinstance(config.get("env"), dict) else {}
+    spec = spec.get("spec") if isinstance(spec.get("spec"), dict) else {}
+    planner = config.get("planner") if isinstance(config.get("planner"), dict) else {}
     name, label = str(planner.get("name", "")), str(config.get("variant", "default"))
     expected_leaf = name if label == "default" else f"{name}__{label}"
     if spec.get("name") != env:
-        return None, f"`{rel}`: skipped, its manifest says env {spec.get('name')!r}, not {env!r}"
+        return None, Skip(rel, f"its manifest says env {spec.get('name')!r}, not {env!r}", bad=True)
     if path.name != expected_leaf:
-        return None, (f"`{rel}`: skipped, its manifest says planner {name!r} with label {label!r} "
-                      f"(folder {expected_leaf!r})")
-    if (config.get("scenarios") or {}).get("kind") != "frozen":
-        return None, f"`{rel}`: skipped, made on scenarios {config.get('scenarios')}, not the frozen set"
-    metric, threshold = _rule_of(spec)
+        return None, Skip(rel, f"its manifest says planner {name!r} with label {label!r} "
+                               f"(folder {expected_leaf!r})", bad=True)
+    scenarios = config.get("scenarios")
+    if not isinstance(scenarios, dict) or scenarios.get("kind") != "frozen":
+        return None, Skip(rel, f"made on scenarios {config.get('scenarios')}, not the frozen set")
+    try:
+        metric, threshold = _rule_of(spec)
+    except (TypeError, ValueError):
+        return None, Skip(rel, f"its manifest's stop rule {spec.get('convergence_threshold')!r} is not a number",
+                          bad=True)
     want = RULES[rule]
     want_rule = (_preset_rule(env) if want["threshold"] is None else (want["metric"], float(want["threshold"])))
     if want_rule is None:
-        return None, f"`{rel}`: skipped, {env!r} is not an env preset, so its default stop rule is unknown"
+        return None, Skip(rel, f"{env!r} is not an env preset, so its default stop rule is unknown")
     if (metric, threshold) != want_rule:
-        return None, (f"`{rel}`: skipped, its manifest's stop rule is {metric} < {threshold:g}, but folders "
-                      f"here must use {want_rule[0]} < {want_rule[1]:g}")
+        return None, Skip(rel, f"its manifest's stop rule is {metric} < {threshold:g}, but folders "
+                               f"here must use {want_rule[0]} < {want_rule[1]:g}")
     try:
-        df = load_results(path)
+        df = load_results(path, config)
     except ResultsError as err:
-        return None, f"`{rel}`: skipped, {err}"
+        return None, Skip(rel, str(err), bad=True)
     if len(df) == 0:
-        return None, f"`{rel}`: skipped, it has no rows yet"
+        return None, Skip(rel, f"its {path / CSV_NAME} holds the header but no rows (a run that wrote nothing, "
+                               "or an emptied file); rerun the evaluation or move the folder away", bad=True)
     pconf = planner.get("config") or {}
     ckpt = pconf.get("checkpoint") if isinstance(pconf, dict) else None
     learned = isinstance(ckpt, dict)
-    runs = manifest.get("runs") or []
+    runs = [r for r in manifest.get("runs") or [] if isinstance(r, dict)]
     commits: list[str] = []
     for run in runs:
         c = str(run.get("git_commit") or "unknown")
@@ -136,11 +171,31 @@ def describe(path: Path, rel: str, env: str, rule: str) -> tuple[Folder | None, 
 
 @dataclass
 class Catalog:
-    """Every usable folder of a results root, by (rule, env), and the notes on refused ones."""
+    """Every usable folder of a results root, by (rule, env), and the folders skipped (with why)."""
 
     root: Path
     folders: dict[tuple[str, str], dict[str, Folder]] = field(default_factory=dict)
-    notes: list[str] = field(default_factory=list)
+    skipped: list[Skip] = field(default_factory=list)
+
+    @property
+    def notes(self) -> list[str]:
+        """One line per skipped folder, as the tables' notes print it."""
+        return [s.note for s in self.skipped]
+
+    @property
+    def bad(self) -> list[Skip]:
+        """The skipped folders that cannot be read or are not their own (``Skip.bad``)."""
+        return [s for s in self.skipped if s.bad]
+
+    @property
+    def n_folders(self) -> int:
+        return sum(len(d) for d in self.folders.values())
+
+    def skip(self, rel: str, reason: str, bad: bool = False) -> None:
+        """Leave ``rel`` out (once) for ``reason``."""
+        entry = Skip(rel, reason, bad)
+        if entry not in self.skipped:
+            self.skipped.append(entry)
 
     def get(self, rule: str, env: str, leaf: str) -> Folder | None:
         return self.folders.get((rule, env), {}).get(leaf)
@@ -151,9 +206,25 @@ class Catalog:
         return [d[k] for k in sorted(d)]
 
 
+def _entry_problem(path: Path) -> str | None:
+    """Why the entry ``path`` of an env folder is a bad results folder before its files are read (a
+    dangling symlink, an episodes.csv that is not a file, a manifest without rows), else None."""
+    csv = path / CSV_NAME
+    if path.is_symlink() and not path.exists():
+        return f"it is a dangling symlink (to {path.readlink()}); remove it or restore its target"
+    if csv.is_symlink() and not csv.exists():
+        return f"its {CSV_NAME} is a dangling symlink (to {csv.readlink()}); remove it or restore its target"
+    if csv.exists() and not csv.is_file():
+        return f"its {CSV_NAME} is not a file"
+    if not csv.exists() and (path / MANIFEST_NAME).exists():
+        return f"it has a {MANIFEST_NAME} but no {CSV_NAME}; rerun the evaluation or move the folder away"
+    return None
+
+
 def scan(root: str | Path, envs: tuple[str, ...], rules: tuple[str, ...] = tuple(RULES)) -> Catalog:
     """Read every results folder ``root/[<rule subdir>/]<env>/<leaf>/`` of ``envs`` (a missing root or
-    env folder is simply empty; folders without an episodes.csv are ignored)."""
+    env folder is simply empty; plain files and folders holding neither an episodes.csv nor a manifest
+    are ignored; a dangling symlink is a bad folder)."""
     root = Path(root)
     cat = Catalog(root)
     for rule in rules:
@@ -162,12 +233,18 @@ def scan(root: str | Path, envs: tuple[str, ...], rules: tuple[str, ...] = tuple
             env_dir = root / sub / env if sub else root / env
             found: dict[str, Folder] = {}
             if env_dir.is_dir():
-                for path in sorted(p for p in env_dir.iterdir() if (p / CSV_NAME).is_file()):
+                for path in sorted(env_dir.iterdir()):
                     rel = "/".join(x for x in (sub, env, path.name) if x)
-                    folder, note = describe(path, rel, env, rule)
+                    problem = _entry_problem(path)
+                    if problem is not None:
+                        cat.skip(rel, problem, bad=True)
+                        continue
+                    if not (path / CSV_NAME).is_file():
+                        continue
+                    folder, skipped = describe(path, rel, env, rule)
                     if folder is not None:
                         found[folder.leaf] = folder
                     else:
-                        cat.notes.append(note)
+                        cat.skipped.append(skipped)
             cat.folders[(rule, env)] = found
     return cat

@@ -3,6 +3,10 @@
 ``make_tables(results, out, paper)`` reads the results folders (``results_catalog``), computes each
 cell (``row_stats``, on ``metrics``) and writes ``table3``, ``table4``, ``table5``, ``table6`` and
 ``stop_rule`` as ``.md`` and ``.tex``, plus an index ``README.md``.  It never simulates or trains.
+It writes nothing (``TablesError``, one line) when ``results`` is missing or holds no usable folder,
+when a results folder is bad (``results_catalog.Skip.bad``; ``skip_bad`` leaves such folders out), when
+``paper`` is not the paper's numbers (``check_paper``), or when a table would fill fewer cells than the
+one in ``out`` it replaces (``filled_cells``; ``allow_fewer`` writes it and reports every lost cell).
 The output is a pure function of the results files, the paper's numbers and this code (no clock, no
 checkout state), so CI can check that the committed tables are what the committed results give.
 
@@ -29,6 +33,7 @@ Rules (also stated in each table's notes and in the index):
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -231,9 +236,7 @@ class Builder:
             f = self.cat.get(rule, env, leaf)
             if f is not None and expect and any(f.planner_config.get(k) != v for k, v in expect.items()):
                 got = {k: f.planner_config.get(k) for k in expect}
-                note = f"`{f.rel}`: skipped, its name promises {expect} but its manifest's planner config has {got}"
-                if note not in self.cat.notes:
-                    self.cat.notes.append(note)
+                self.cat.skip(f.rel, f"its name promises {expect} but its manifest's planner config has {got}")
                 f = None
             groups[env] = (f,) if f is not None else ()
         return self.group_rows(b, rule, label, groups, envs, metrics, {} if with_paper else None, tests)
@@ -585,15 +588,83 @@ def _short_commit(c: str) -> str:
     return head[:12] + (f"-{tail}" if tail else "")
 
 
+class TablesError(ValueError):
+    """`make tables` cannot run as asked (no results, a bad results folder, a table that would lose cells,
+    the paper's numbers unreadable); one line naming the fix.  Nothing is written when it is raised."""
+
+
+#: What ``paper_numbers.toml`` may hold: per table, its rows (per env for Tables III-V; per planner, then
+#: per real env, for Table VI) and each row's metrics.
+_PAPER_ROWS = {
+    "table3": (SIM_ENVS, tuple(k for k, _ in PAPER_PLANNERS), ("sr", "mtd")),
+    "table4": (SIM_ENVS, tuple(v for v, _ in ABLATIONS if v != "default") + ("cig_rl",), ("sr", "mtd")),
+    "table5": (SIM_ENVS, tuple(f"eta_{_fmt_g(e)}" for e in ETAS), ("sr", "mtd")),
+    "table6": (("infotaxis", "mvg_rddpg", "cig_rl"), REAL_ENVS, ("sr", "sn", "ct_ms")),
+}
+
+
+def _kind(value) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "a list",
+            dict: "a table"}.get(type(value), type(value).__name__)
+
+
+def check_paper(data: dict, where: str) -> dict:
+    """``data`` (the parsed TOML) when it has the shape of ``paper_numbers.toml`` (``_PAPER_ROWS``: every
+    table, known keys only, finite numbers); else ``TablesError`` naming the first bad key."""
+    fix = "restore it with `git checkout paper_tables/paper_numbers.toml` or fix that key"
+    if not data:
+        raise TablesError(f"{where} holds no numbers (an empty file); it must have {', '.join(_PAPER_ROWS)}; "
+                          "restore it with `git checkout paper_tables/paper_numbers.toml`")
+    unknown = sorted(set(data) - set(_PAPER_ROWS))
+    if unknown:
+        raise TablesError(f"{where}: unknown table {unknown[0]!r}; choose from {', '.join(_PAPER_ROWS)}; {fix}")
+    missing = [t for t in _PAPER_ROWS if t not in data]
+    if missing:
+        raise TablesError(f"{where} lacks [{missing[0]}]; {fix}")
+    for table, (outer, inner, metrics) in _PAPER_ROWS.items():
+        levels = ((table, data[table], outer),)
+        for key, value, allowed in levels:
+            if not isinstance(value, dict):
+                raise TablesError(f"{where}: {key} must be a table, got {_kind(value)}; {fix}")
+            for k, v in value.items():
+                if k not in allowed:
+                    raise TablesError(f"{where}: {key}.{k} is not a key of {table}; choose from "
+                                      f"{', '.join(allowed)}; {fix}")
+                if not isinstance(v, dict):
+                    raise TablesError(f"{where}: {key}.{k} must be a table, got {_kind(v)}; {fix}")
+                for r, row in v.items():
+                    if r not in inner:
+                        raise TablesError(f"{where}: {key}.{k}.{r} is not a key of {table}; choose from "
+                                          f"{', '.join(inner)}; {fix}")
+                    if not isinstance(row, dict):
+                        raise TablesError(f"{where}: {key}.{k}.{r} must be a table such as "
+                                          f"{{ {metrics[0]} = 90.0 }}, got {_kind(row)}; {fix}")
+                    for m, x in row.items():
+                        if m not in metrics:
+                            raise TablesError(f"{where}: {key}.{k}.{r}.{m} is not a metric of {table}; choose "
+                                              f"from {', '.join(metrics)}; {fix}")
+                        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+                            raise TablesError(f"{where}: {key}.{k}.{r}.{m} = {x!r} must be a finite number; "
+                                              f"{fix}")
+    return data
+
+
 def load_paper(path: str | Path) -> dict:
-    """The paper's numbers (``paper_tables/paper_numbers.toml``)."""
+    """The paper's numbers (``paper_tables/paper_numbers.toml``), checked (``check_paper``)."""
     p = Path(path)
     try:
-        return tomllib.loads(p.read_text(encoding="utf-8"))
+        text = p.read_bytes().decode("utf-8")
     except FileNotFoundError:
-        raise ValueError(f"{p} not found: give the paper's numbers with --paper FILE") from None
+        raise TablesError(f"{p} not found: give the paper's numbers with --paper FILE") from None
+    except IsADirectoryError:
+        raise TablesError(f"{p} is a folder: give the paper's numbers file with --paper FILE") from None
+    except UnicodeDecodeError:
+        raise TablesError(f"{p} is not a text file: give the paper's numbers (TOML) with --paper FILE") from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"{p} is not valid TOML ({err})") from None
+        raise TablesError(f"{p} is not valid TOML ({err})") from None
+    return check_paper(data, str(p))
 
 
 def _index(built: dict[str, _Built], cat: Catalog) -> str:
@@ -646,9 +717,10 @@ def md_comment_lines(lines: list[str]) -> str:
     return md_comment(lines)
 
 
-def build(results: str | Path, paper: dict) -> dict[str, str]:
-    """File name -> text of every generated file (nothing is written)."""
+def _build(results: str | Path, paper: dict, skip_bad: bool) -> tuple[dict[str, str], Catalog]:
     cat = scan(results, SIM_ENVS + REAL_ENVS)
+    if cat.bad and not skip_bad:
+        raise TablesError(bad_folders_message(cat))
     bld = Builder(cat, paper)
     built = {"table3": bld.table3(), "table4": bld.table4(), "table5": bld.table5(), "table6": bld.table6(),
              "stop_rule": bld.stop_rule()}
@@ -661,17 +733,142 @@ def build(results: str | Path, paper: dict) -> dict[str, str]:
         out[f"{stem}.md"] = render_md(b.table, prov)
         out[f"{stem}.tex"] = render_tex(b.table, prov)
     out["README.md"] = _index(built, cat)
-    return out
+    return out, cat
+
+
+def bad_folders_message(cat: Catalog) -> str:
+    """One line naming the bad results folders (``Skip.bad``) and the fix."""
+    bad = cat.bad
+    shown = "; ".join(f"{s.rel}: {s.reason}" for s in bad[:3])
+    more = f" (and {len(bad) - 3} more)" if len(bad) > 3 else ""
+    return (f"{len(bad)} bad results folder(s) under {cat.root}: {shown}{more}; fix or move them away, or give "
+            "--skip-bad to leave them out of the tables (they are then named)")
+
+
+def build(results: str | Path, paper: dict, skip_bad: bool = False) -> dict[str, str]:
+    """File name -> text of every generated file (nothing is written).
+
+    Raises:
+        TablesError: a bad results folder (``results_catalog.Skip.bad``) unless ``skip_bad``.
+    """
+    return _build(results, paper, skip_bad)[0]
+
+
+# ----------------------------------------------------------------------------- the cells a table fills
+
+def _md_row(line: str) -> list[str]:
+    """The cells of one Markdown table row (``|`` escaped as ``\\|`` inside a cell)."""
+    body = line.strip()
+    body = body[1:] if body.startswith("|") else body
+    body = body[:-1] if body.endswith("|") and not body.endswith("\\|") else body
+    return [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", body)]
+
+
+def filled_cells(md: str) -> dict[tuple[str, str], str]:
+    """(row label, column title) -> text of every filled cell of a table's Markdown (its first table,
+    the one under ``| Method |``): a cell that is neither blank nor ``MISSING``.  A label met again
+    (in another section) is told apart by `` (2)``, `` (3)``...; a file without a table has none."""
+    lines = md.splitlines()
+    start = next((i for i, x in enumerate(lines) if x.startswith("| Method |")), None)
+    if start is None:
+        return {}
+    header = _md_row(lines[start])
+    cells: dict[tuple[str, str], str] = {}
+    seen: dict[str, int] = {}
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        parts = _md_row(line)
+        label = parts[0]
+        seen[label] = seen.get(label, 0) + 1
+        if seen[label] > 1:
+            label = f"{label} ({seen[label]})"
+        for col, text in zip(header[1:], parts[1:], strict=False):
+            if text and text != MISSING:
+                cells[(label, col)] = text
+    return cells
+
+
+@dataclass(frozen=True)
+class LostCell:
+    """A cell filled in the table a run replaces and not in the new one."""
+
+    file: str
+    row: str
+    column: str
+    was: str
+
+    def __str__(self) -> str:
+        return f"{self.file}: row {self.row!r}, column {self.column!r} (was {self.was!r})"
+
+
+def lost_cells(out: Path, texts: dict[str, str]) -> tuple[list[LostCell], list[str]]:
+    """(every filled cell of the tables in ``out`` that ``texts`` would not fill, the files whose new
+    version has fewer filled cells than the one there now)."""
+    lost, fewer = [], []
+    for stem in FILES:
+        name = f"{stem}.md"
+        old_path = out / name
+        if not old_path.is_file():
+            continue
+        try:
+            old = filled_cells(old_path.read_text(encoding="utf-8"))
+        except UnicodeDecodeError:
+            old = {}
+        new = filled_cells(texts[name])
+        lost += [LostCell(name, row, col, text) for (row, col), text in old.items() if (row, col) not in new]
+        if len(new) < len(old):
+            fewer.append(f"{name} ({len(old)} -> {len(new)} filled cells)")
+    return lost, fewer
+
+
+# ----------------------------------------------------------------------------- writing
+
+@dataclass
+class TablesRun:
+    """What ``make_tables`` did: the files it wrote, the folders it skipped, the filled cells of the
+    replaced tables that the new ones leave empty (or drop)."""
+
+    paths: list[Path]
+    skipped: list  # results_catalog.Skip, in scan order
+    lost: list[LostCell]
+    n_folders: int
 
 
 def make_tables(results: str | Path = "results", out: str | Path = "paper_tables",
-                paper: str | Path = "paper_tables/paper_numbers.toml") -> list[Path]:
-    """Write every table into ``out`` (created if needed); returns the paths written.
+                paper: str | Path = "paper_tables/paper_numbers.toml", skip_bad: bool = False,
+                allow_fewer: bool = False) -> TablesRun:
+    """Write every table into ``out`` (created if needed); returns what was written and skipped.
 
-    Files are rewritten only when their text changes, and nothing else in ``out`` is touched.
+    Every check comes before the first write, so a refusal writes nothing: ``results`` must be a folder
+    holding at least one usable results folder; a bad results folder is refused unless ``skip_bad``; a
+    table with fewer filled cells than the one in ``out`` it would replace is refused unless
+    ``allow_fewer`` (``TablesRun.lost`` then lists every cell that goes).  Files are rewritten only when
+    their text changes, and nothing else in ``out`` is touched.
+
+    Raises:
+        TablesError: as above, and for a missing or malformed ``paper`` file.
     """
-    texts = build(results, load_paper(paper))
+    root = Path(results)
+    if not root.is_dir():
+        what = "is a file, not a folder" if root.exists() else "does not exist"
+        raise TablesError(f"--results {root} {what}; give the results root that `ste-bench run` writes into "
+                          "(default: ./results)")
+    numbers = load_paper(paper)
+    texts, cat = _build(root, numbers, skip_bad)
+    if cat.n_folders == 0:
+        skipped = f" ({len(cat.skipped)} folder(s) skipped: {cat.skipped[0].rel}: {cat.skipped[0].reason})" \
+            if cat.skipped else ""
+        raise TablesError(f"--results {root} holds no usable results{skipped}: the tables read "
+                          f"<env>/<planner>[__<label>]/episodes.csv for {', '.join(SIM_ENVS + REAL_ENVS)} (and "
+                          "stop_1m/<env>/...); give the results root that `ste-bench run` wrote")
     out = Path(out)
+    lost, fewer = lost_cells(out, texts) if out.is_dir() else ([], [])
+    if fewer and not allow_fewer:
+        first = sorted(lost, key=lambda c: not any(f.startswith(c.file + " ") for f in fewer))
+        shown = "; ".join(str(c) for c in first[:3]) + (f" (and {len(lost) - 3} more)" if len(lost) > 3 else "")
+        raise TablesError(f"the new tables fill fewer cells than those in {out}/: {', '.join(fewer)}; lost: {shown}; "
+                          "check --results, or give --allow-fewer to write them anyway (it lists every lost cell)")
     out.mkdir(parents=True, exist_ok=True)
     written = []
     for name, text in texts.items():
@@ -681,4 +878,4 @@ def make_tables(results: str | Path = "results", out: str | Path = "paper_tables
             tmp.write_text(text, encoding="utf-8")
             tmp.replace(p)
         written.append(p)
-    return written
+    return TablesRun(written, list(cat.skipped), lost, cat.n_folders)

@@ -16,7 +16,8 @@ Rules (docs/design.md, "Results on disk"): writers never silently overwrite; int
   ends, however it ends, so a killed run never leaves a stale lock.
 * A run record left ``"running"`` by a killed process is stamped ``"interrupted"`` when the folder is
   next opened (the lock proves its writer is gone).
-* A corrupt or foreign file is refused with a one-line ``ResultsError``; a truncated final line is
+* A corrupt or foreign file is refused with a one-line ``ResultsError`` (a row whose env, planner or
+  variant is not the manifest's is another folder's: ``row_identity``); a truncated final line is
   refused too, and ``repair=True`` backs the original up and keeps the complete rows (``rows.repair``).
 """
 
@@ -128,11 +129,24 @@ def run_record(n_requested: int, workers: int, threads: dict | None = None) -> d
 # ----------------------------------------------------------------------------- manifest
 
 def read_manifest(directory: Path) -> dict | None:
+    """The folder's manifest, None when it has none; ``ResultsError`` when it is not a ste-bench manifest
+    (not JSON, not an object, no ``config`` table)."""
     data = read_json_file(Path(directory) / MANIFEST_NAME, ResultsError, "move it away or use --out NEW_DIR")
     if data is not None and not isinstance(data.get("config"), dict):
         raise ResultsError(f"{Path(directory) / MANIFEST_NAME} is not a ste-bench manifest; "
                            f"use --out NEW_DIR or delete {directory}")
     return data
+
+
+def row_identity(config: dict) -> dict:
+    """What every row of a folder bound to ``config`` holds: ``{"env", "planner", "variant"}`` (the
+    ``expect`` of ``rows.read_rows``); a field the config lacks is left out."""
+    spec = (config.get("env") or {}).get("spec") if isinstance(config.get("env"), dict) else None
+    planner = config.get("planner")
+    out = {"env": spec.get("name") if isinstance(spec, dict) else None,
+           "planner": planner.get("name") if isinstance(planner, dict) else None,
+           "variant": config.get("variant")}
+    return {k: v for k, v in out.items() if isinstance(v, str)}
 
 
 def write_manifest(directory: Path, manifest: dict) -> None:
@@ -193,13 +207,14 @@ def check_compatible(directory: str | Path, config: dict) -> dict | None:
     return manifest
 
 
-def done_ids(directory: str | Path) -> tuple[set[int], bool]:
+def done_ids(directory: str | Path, config: dict | None = None) -> tuple[set[int], bool]:
     """(scenario ids of the complete rows in the folder's episodes.csv, whether its last line is
-    truncated); (empty, False) when there is no episodes.csv.  Raises ``ResultsError`` for a corrupt file."""
+    truncated); (empty, False) when there is no episodes.csv.  Raises ``ResultsError`` for a corrupt file,
+    and with ``config`` (the folder's) for a row of another folder (``row_identity``)."""
     csv_path = Path(directory) / CSV_NAME
     if not csv_path.exists():
         return set(), False
-    existing, truncated = read_rows(csv_path)
+    existing, truncated = read_rows(csv_path, row_identity(config) if config is not None else None)
     return set(existing["scenario_id"].tolist()), truncated is not None
 
 
@@ -217,7 +232,7 @@ def prepare_run_dir(directory: str | Path, config: dict, record: dict, repair: b
     d = Path(directory)
     csv_path = d / CSV_NAME
     manifest = check_compatible(d, config)
-    done, truncated = done_ids(d)
+    done, truncated = done_ids(d, config)
     if truncated:
         if not repair:
             raise ResultsError(f"{csv_path} ends in a truncated row (the run was killed mid-write); "
@@ -261,18 +276,20 @@ def find_results(path: str | Path) -> list[Path]:
     return sorted(p.rglob(CSV_NAME))
 
 
-def load_results(path: str | Path):
+def load_results(path: str | Path, config: dict | None = None):
     """Load one results folder (or its episodes.csv) into a pandas DataFrame sorted by scenario_id.
+
+    With ``config`` (the folder's manifest config) every row must be the folder's own (``row_identity``).
 
     Raises:
         ResultsError: missing, foreign, corrupt or truncated file (a truncated final row is reported,
-            not silently dropped: run with ``--repair`` first).
+            not silently dropped: run with ``--repair`` first), or a row of another folder.
     """
     p = Path(path)
     csv_path = p if p.suffix == ".csv" or p.is_file() else p / CSV_NAME
     if not csv_path.is_file():
         raise ResultsError(f"no {CSV_NAME} in {p}; give a results folder made by `ste-bench run`")
-    df, truncated = read_rows(csv_path)
+    df, truncated = read_rows(csv_path, row_identity(config) if config is not None else None)
     if truncated is not None:
         raise ResultsError(f"{csv_path} ends in a truncated row; rerun the same `ste-bench run` command "
                            "with --repair to fix it (the original is backed up)")

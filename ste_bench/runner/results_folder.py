@@ -45,7 +45,7 @@ class ResultsFolder:
         works on a read-only copy).  Raises ``records.ResultsError`` for another config or a corrupt file."""
         if not self.directory.exists() or records.check_compatible(self.directory, self.config) is None:
             return False
-        done, truncated = records.done_ids(self.directory)
+        done, truncated = records.done_ids(self.directory, self.config)
         return not truncated and set(ids) <= done
 
     def state(self, ids: list[int]) -> tuple[str, str, int]:
@@ -61,7 +61,7 @@ class ResultsFolder:
             return "stale", " ".join(str(err).split()), len(ids)
         if not (self.directory / records.CSV_NAME).exists():
             return "evaluate", f"{len(ids)} episodes", len(ids)
-        have, truncated = records.done_ids(self.directory)  # a corrupt file raises: a failed cell
+        have, truncated = records.done_ids(self.directory, self.config)  # a corrupt file raises: a failed cell
         missing = [i for i in ids if i not in have]
         if not missing:
             return "skip", f"{len(ids)}/{len(ids)} rows", 0

@@ -5,7 +5,9 @@
   one truncated final line (no trailing newline).  Floats are written with ``repr`` so they read back
   bit for bit.
 * **Reading** checks what pandas cannot know (the exact header, a truncated final line, duplicate
-  scenario ids) and leaves the parsing and typing to ``pandas.read_csv`` with one dtype per column.
+  scenario ids, a ``reason`` outside ``episode.REASONS``, and with ``expect`` a row of another folder:
+  its ``env``, ``planner`` or ``variant`` not the folder's) and leaves the parsing and typing to
+  ``pandas.read_csv`` with one dtype per column.
   The values are bit-identical to what was written (tested on every committed results file).
 * **Repair** drops a truncated final line after moving the original to a timestamped backup.
 """
@@ -18,7 +20,7 @@ import os
 from datetime import datetime
 from pathlib import Path
 
-from .episode import ROW_COLUMNS
+from .episode import REASONS, ROW_COLUMNS
 
 CSV_NAME = "episodes.csv"
 HEADER_LINE = ",".join(ROW_COLUMNS) + "\n"
@@ -120,12 +122,17 @@ def _pandas_kwargs() -> dict:
     return {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
 
 
-def parse_body(body: str, where: str):
+def parse_body(body: str, where: str, expect: dict | None = None):
     """The complete rows of an episodes.csv body as a DataFrame in file order, typed by ``DTYPES``.
 
+    Args:
+        expect: column -> the value every row must hold (``records.row_identity`` of the folder's
+            manifest: its env, planner and variant), or None to check none.
+
     Raises:
-        ResultsError: a row with the wrong number of fields or an unparsable value, or a duplicate
-            scenario id.
+        ResultsError: a row with the wrong number of fields or an unparsable value, a duplicate
+            scenario id, a ``reason`` that is not one of ``REASONS``, or a row whose ``expect`` column
+            differs (a row of another results folder); the message names the file and the line.
     """
     import pandas as pd
 
@@ -141,13 +148,26 @@ def parse_body(body: str, where: str):
         line = int(dup.to_numpy().argmax()) + 2
         raise ResultsError(f"{where} line {line}: duplicate scenario_id {int(df['scenario_id'][dup].iloc[0])}; "
                            "the file is corrupt, use --out NEW_DIR or delete it")
+    bad = ~df["reason"].isin(REASONS)
+    if bad.any():
+        i = int(bad.to_numpy().argmax())
+        raise ResultsError(f"{where} line {i + 2}: reason {df['reason'].iloc[i]!r} is not one of "
+                           f"{', '.join(REASONS)}; the file is corrupt, use --out NEW_DIR or move it away")
+    for column, value in (expect or {}).items():
+        bad = df[column] != value
+        if bad.any():
+            i = int(bad.to_numpy().argmax())
+            raise ResultsError(f"{where} line {i + 2}: {column} {df[column].iloc[i]!r} is not this folder's "
+                               f"{value!r} (its manifest): the row belongs to another results folder; use "
+                               "--out NEW_DIR or move the file away")
     return df
 
 
-def read_rows(path: Path):
-    """(rows DataFrame in file order, truncated final line or None) of an episodes.csv."""
+def read_rows(path: Path, expect: dict | None = None):
+    """(rows DataFrame in file order, truncated final line or None) of an episodes.csv; ``expect`` as
+    in ``parse_body``."""
     body, truncated = split_truncated(read_text(path), str(path))
-    return parse_body(body, str(path)), truncated
+    return parse_body(body, str(path), expect), truncated
 
 
 def repair(path: Path) -> Path | None:

@@ -17,9 +17,13 @@ a rerun runs only the missing scenarios, and a truncated last row is repaired, t
   (``records.resolved_config``: env spec and fingerprint, planner class and resolved config, for a
   checkpoint its sha256, variant, scenario source) and it holds every scenario id; otherwise the missing
   ids are run.  A folder bound to another config is *stale* (kept unless ``--rerun-stale``, as above).
-* *unavailable*: a planner that is not registered yet (or whose extra is not installed).
-* *failed*: a deterministic error found while planning (unknown variant, bad config value, a spec value
-  the env refuses): reported once, the other cells go on, and the sweep exits 1 at the end.
+* *unavailable*: a registered planner whose pip extra is not installed here (a name that is not
+  registered is refused with the spec, before anything runs: ``spec.load_spec``).
+* *failed*: a deterministic error found while planning that only the planner can tell (a config value
+  it refuses, a ``module:Class`` path that does not import, two cells of one results folder): reported
+  once, the other cells go on, and the sweep exits 1 at the end.  A field of the spec that breaks the
+  format (an unknown planner, variant, env, ``env_set`` field or profile, bad seeds) is refused by
+  ``spec.load_spec`` before anything runs.
 
 **Estimated core-hours** come from measured rates: training, env steps per second from the training
 manifests already on disk (``env_steps_per_s``; the same agent, variant and profile first, then the

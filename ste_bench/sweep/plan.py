@@ -47,11 +47,10 @@ class Unit:
 
 
 def _unavailable(planner: str) -> str | None:
-    """Why ``planner`` cannot run here (not registered yet, or its extra missing), else None."""
-    from ..registry import planner_class, registered
+    """Why ``planner`` cannot run here (a registered planner whose pip extra is missing), else None; any
+    other error (an unknown name, a path that does not import) is raised, and fails its cell."""
+    from ..registry import planner_class
 
-    if ":" not in planner and planner not in registered():
-        return "not available yet (no planner registered under this name)"
     try:
         planner_class(planner)
     except ValueError as err:

@@ -44,7 +44,7 @@ def format_plan(spec: Spec, units: list[Unit], rates: Rates, backend: str, worke
                   for u in units if u.status == "planned" and u.train_action in ("train", "resume"))
     total_s = sum(u.core_s for u in units if u.status == "planned")
     lines.append(f"plan: {n_train} to train, {n_eval} to evaluate, {n_skip} up to date, {n_stale} stale, "
-                 f"{n_unav} not available yet, {n_fail} failing; estimated {_hours(total_s)} core-hours "
+                 f"{n_unav} not available here, {n_fail} failing; estimated {_hours(total_s)} core-hours "
                  f"({_hours(train_s)} training, {_hours(total_s - train_s)} evaluation; about "
                  f"{_hours(_wall_s(units, rates, workers))} h on {workers} core(s))")
     used = sorted({(u.planner_name, u.cell.variant, u.profile) for u in units

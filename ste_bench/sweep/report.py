@@ -14,7 +14,7 @@ def report(result: SweepResult, echo: Callable[[str], None]) -> None:
     n_unav = sum(u.status == "unavailable" for u in units)
     n_ok = sum(u.status in ("done", "planned") for u in units)
     echo(f"sweep done: {result.trained} trained, {result.evaluated} evaluated, {n_ok} cells up to date, "
-         f"{n_unav} not available yet, {len(result.failures)} failed")
+         f"{n_unav} not available here, {len(result.failures)} failed")
     for u in result.failures:
         echo(f"  FAILED {u.name()}: {u.message}")
 
