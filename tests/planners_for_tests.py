@@ -102,6 +102,17 @@ class RaisesInAct(Planner):
         raise RuntimeError("boom in act")
 
 
+class ExitsInAct(Planner):
+    """``act`` calls ``sys.exit(3)`` at the first decision of every episode (also during the warm-up)."""
+
+    name = "exits_in_act"
+
+    def act(self, obs):
+        import sys
+
+        sys.exit(3)
+
+
 class SlowCircler(Circler):
     """A Circler that sleeps ``sleep_s`` per decision (for interrupting a run from outside)."""
 

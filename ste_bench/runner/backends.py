@@ -40,6 +40,9 @@ import abc
 import multiprocessing
 import os
 import signal
+import sys
+import threading
+import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -116,12 +119,45 @@ def run_job_episode(planner, job: EpisodeJob, scenario: Scenario) -> dict:
 # ----------------------------------------------------------------------------- worker side (local pool)
 
 _WORKER: dict = {}
+#: How often a worker's watchdog looks for its parent (s): a worker outlives a killed parent by at most this.
+PARENT_POLL_S = 0.5
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    """End this worker as soon as its parent process is gone, however the parent ended (kill -9 too).
+
+    Without it a worker of a killed parent waits forever on the executor's call queue (it holds both
+    ends of that pipe itself), and keeps the resource tracker alive with it.  Linux: the kernel sends
+    SIGKILL when the parent dies (``prctl(PR_SET_PDEATHSIG)``; strictly, when the parent's thread that
+    started the pool ends, and ``map_chunks`` / ``run_each`` stop the pool in that thread anyway).
+    Everywhere: a daemon thread that polls ``os.getppid()`` every ``PARENT_POLL_S`` and ends the process
+    when the worker has been re-parented."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # no prctl: the watchdog below still ends the worker
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the line above took effect
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="ste-bench-parent-watchdog", daemon=True).start()
 
 
 def _init_plain_worker() -> None:
     # The parent alone handles Ctrl-C and SIGTERM (it stops the pool); workers ignoring SIGINT keeps
     # the terminal free of one traceback per worker.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = multiprocessing.parent_process()
+    _exit_with_parent(parent.pid if parent is not None and parent.pid is not None else os.getppid())
 
 
 def _init_worker(job: EpisodeJob) -> None:

@@ -97,9 +97,14 @@ def _who(planner: Planner) -> str:
 
 
 def _call_user(planner: Planner, method: str, scenario: Scenario, step: int, *args):
-    """Call ``planner.<method>(*args)``; any exception becomes a ``PlannerError`` that says where."""
+    """Call ``planner.<method>(*args)``; any exception becomes a ``PlannerError`` that says where.  So does
+    ``sys.exit()`` (``SystemExit``): a planner's exit is its failure, never the run's silent end nor,
+    in a worker process, a lost worker."""
     try:
         return getattr(planner, method)(*args)
+    except SystemExit as err:
+        raise PlannerError(f"{_who(planner)}.{method}() called sys.exit({err.code!r}); a planner must raise an "
+                           f"exception instead (scenario {scenario.scenario_id}, step {step})") from err
     except Exception as err:
         raise PlannerError(f"{_who(planner)}.{method}() raised {type(err).__name__}: {err} "
                            f"(scenario {scenario.scenario_id}, step {step})") from err

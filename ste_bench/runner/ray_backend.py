@@ -56,7 +56,7 @@ from ray.exceptions import RayError, RayTaskError, TaskCancelledError
 
 from ..sim.scenario import Scenario
 from . import records
-from .backends import Backend, EpisodeFailed, EpisodeJob, build_planner, run_job_episode, worker_died_error
+from .backends import Backend, EpisodeFailed, EpisodeJob, build_planner, run_job_episode
 from .episode import PlannerError
 
 #: Retries of a task whose worker died (system failures only; exceptions raised by the code are final).
@@ -244,8 +244,10 @@ class RayBackend(Backend):
                 if isinstance(cause, EpisodeFailed):
                     raise cause from None
                 raise EpisodeFailed(f"{type(cause).__name__}: {cause}", str(err)) from None
-            except (TaskCancelledError, RayError):
-                raise worker_died_error() from None
+            except (TaskCancelledError, RayError) as err:  # retries spent, or the node the driver uses is gone
+                raise PlannerError(f"Ray lost the task's worker or node ({type(err).__name__}) while running "
+                                   f"episodes, after up to {MAX_RETRIES} retries; rerun the same command to resume "
+                                   "(with fewer --workers if memory is short)") from None
             yield rows
 
     def run_each(self, fn: Callable, calls: Sequence[tuple]) -> Iterator[tuple[int, object, BaseException | None]]:

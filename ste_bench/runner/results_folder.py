@@ -86,8 +86,16 @@ class ResultsFolder:
         self.directory.mkdir(parents=True, exist_ok=True)
         try:
             with records.results_lock(self.directory):
+                csv_path = self.directory / records.CSV_NAME
+                if csv_path.exists():  # rows that cannot be appended are refused before the manifest changes
+                    records.RowWriter(csv_path).close()
                 done = records.prepare_run_dir(self.directory, self.config, record, repair=repair)
-                run = FolderRun(done, records.RowWriter(self.directory / records.CSV_NAME))
+                try:
+                    writer = records.RowWriter(csv_path)
+                except OSError:
+                    records.finish_run(self.directory, "failed", 0)  # never a record left "running"
+                    raise
+                run = FolderRun(done, writer)
                 try:
                     yield run
                 finally:

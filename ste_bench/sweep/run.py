@@ -58,10 +58,11 @@ def run_sweep(spec: Spec, backend="local", workers: int = 1, profile: str | None
     closes it).  Failing cells are in ``result.failures`` (their message says why); the others ran.
 
     Raises:
-        ValueError: bad arguments (workers < 1, an unknown backend or profile).
+        ValueError: bad arguments (workers < 1, an unknown backend or profile); ``SweepBusy``: the same
+            sweep is running (``sweep_lock``).
         evaluate.Interrupted, KeyboardInterrupt: Ctrl-C / SIGTERM (rerun to resume).
     """
-    from ..runner.backend_choice import BACKENDS, make_backend
+    from ..runner.backend_choice import BACKENDS
 
     if workers < 1:
         raise ValueError(f"--workers {workers} must be >= 1")
@@ -71,6 +72,49 @@ def run_sweep(spec: Spec, backend="local", workers: int = 1, profile: str | None
         get_profile(profile)  # an unknown profile is bad input, refused before anything
     if isinstance(backend, str) and backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}: choose one of {', '.join(BACKENDS)}")
+    if dry_run:  # reads only: no lock
+        return _plan_and_run(spec, backend, workers, profile, True, rerun_stale, progress, echo)
+    with sweep_lock(spec, profile):
+        return _plan_and_run(spec, backend, workers, profile, False, rerun_stale, progress, echo)
+
+
+def sweep_lock_path(spec: Spec, profile: str | None) -> Path:
+    """The lock of a sweep: ``OUT/.ste-bench-sweep-<key>.lock`` in the first cell's results root, the
+    key a hash of the cells (every field, their output roots resolved) and the profile override, so
+    the same sweep started twice (from one spec file or from two copies of it) meets the same lock."""
+    import hashlib
+    import json
+    from dataclasses import asdict
+
+    cells = [{**asdict(c), "out": str(Path(c.out).resolve()), "train_out": str(Path(c.train_out).resolve())}
+             for c in spec.cells]
+    key = hashlib.sha256(json.dumps([cells, profile], sort_keys=True, default=str).encode()).hexdigest()[:16]
+    root = Path(spec.cells[0].out) if spec.cells else Path(".")
+    return root / f".ste-bench-sweep-{key}.lock"
+
+
+def sweep_lock(spec: Spec, profile: str | None):
+    """Hold the sweep's lock (``sweep_lock_path``; the flock of results and training folders, dropped
+    by the kernel when the process ends): a second identical sweep is refused at once, in one line,
+    before it plans or changes anything.  Sweeps of different cells run side by side; a folder two of
+    them share is still written by one at a time (the folder's own lock fails the other's cell)."""
+    from ..runner.locks import exclusive
+
+    path = sweep_lock_path(spec, profile)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return exclusive(path, lambda: SweepBusy(
+        f"another ste-bench sweep of the cells of {spec.path} is running (it holds {path}); wait for it to "
+        "finish (nothing was changed)"))
+
+
+class SweepBusy(ValueError):
+    """The same sweep is already running (``sweep_lock``)."""
+
+
+def _plan_and_run(spec: Spec, backend, workers: int, profile: str | None, dry_run: bool, rerun_stale: bool,
+                  progress: bool, echo: Callable[[str], None]) -> SweepResult:
+    from ..runner.backend_choice import make_backend
+
     rates = measure_rates(spec)
     units = plan(spec, profile, rates)
     echo(format_plan(spec, units, rates, backend if isinstance(backend, str) else backend.name, workers))

@@ -193,7 +193,7 @@ def test_training_resumes_and_a_folder_bound_to_another_config_is_refused_untouc
         train(planner, ENV, profile, seed=1, out_root=tmp_path, progress=False)
     directory = next((tmp_path / "train").rglob(ckpt.MANIFEST_NAME)).parent
     m = json.loads((directory / ckpt.MANIFEST_NAME).read_text())
-    assert m["status"] == "running" and m["env_steps"] == 40 and (directory / ckpt.BUFFER_NAME).exists()
+    assert m["status"] == "failed" and m["env_steps"] == 40 and (directory / ckpt.BUFFER_NAME).exists()
     assert train(_small(), ENV, profile, seed=1, out_root=tmp_path, progress=False) == directory
     m2 = json.loads((directory / ckpt.MANIFEST_NAME).read_text())
     assert m2["status"] == "complete" and m2["env_steps"] == 88 and m2["resumes"] == 1

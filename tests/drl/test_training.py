@@ -78,7 +78,7 @@ def test_training_resumes_from_its_last_checkpoint(tmp_path):
         train(planner, load_env("env1"), profile, seed=3, out_root=tmp_path, progress=False)
     directory = next((tmp_path / "train").rglob(ckpt.MANIFEST_NAME)).parent
     m = json.loads((directory / ckpt.MANIFEST_NAME).read_text())
-    assert m["status"] == "running" and m["env_steps"] == 200
+    assert m["status"] == "failed" and m["env_steps"] == 200  # the stand-in kill is an exception: stamped
     assert (directory / ckpt.BUFFER_NAME).exists()
     episodes_at_checkpoint = m["episodes"]
 

@@ -5,7 +5,10 @@
 * ``bind_checkpoint``: a checkpoint -> the planner config that loads it, the results label its rows go
   under, and so the results folder.  ``ste-bench run``, ``plot-episode`` and the sweep all use it, so the
   other-env refusal and the label rules hold on every path to a checkpoint (``--checkpoint PATH`` and
-  ``--config checkpoint=PATH`` alike).
+  ``--config checkpoint=PATH`` alike).  Not a CLI path, and not bound: ``checkpoint=`` of the Python
+  API (``make_planner(name, checkpoint=...)``, ``evaluate``'s planner config) loads whatever folder it is
+  given; ``scripts/check_reproduces.py`` and ``rescore.py`` replay the config a results folder recorded
+  (bound when that run was made), and the figures look checkpoints up under their own env.
 """
 
 from __future__ import annotations

@@ -4,7 +4,8 @@ Layout of a training folder::
 
     model.zip           the SB3 model (policy, optimisers, curiosity networks): the checkpoint
     manifest.json       config, profile, seed, git commit, versions, wall time, env steps, gradient
-                        steps, episodes, status ("running" / "complete"), sha256 of model.zip
+                        steps, episodes, status ("running" / "complete"; "failed" or "interrupted"
+                        with a "note" when an invocation ended early), sha256 of model.zip
     train_log.csv       one row per training episode (Figs. 5 and 7 of the paper)
     replay_buffer.pkl   the replay buffer at the last checkpoint (for resuming; not committed)
 
@@ -58,9 +59,10 @@ def resolve_checkpoint(path: str | Path) -> Path:
     return p
 
 
-def verified_manifest(directory: Path, agent_name: str) -> dict:
+def verified_manifest(directory: Path, agent_name: str, model_bytes: bytes | None = None) -> dict:
     """The manifest of a checkpoint folder after checking that it exists, belongs to ``agent_name``
-    and that model.zip is the file the manifest recorded (sha256)."""
+    and that model.zip is the file the manifest recorded (sha256; of ``model_bytes`` when given, the
+    bytes the caller then loads, so the file cannot change between the check and the load)."""
     manifest = read_manifest(directory)
     if manifest is None:
         raise CheckpointError(f"{directory} has no {MANIFEST_NAME}; it was not written by `ste-bench train`")
@@ -68,7 +70,8 @@ def verified_manifest(directory: Path, agent_name: str) -> dict:
         raise CheckpointError(f"checkpoint {directory} was trained for agent {manifest.get('agent')!r}, "
                               f"not {agent_name!r}; use --agent {manifest.get('agent')}")
     recorded = manifest.get("model_sha256")
-    actual = sha256_file(Path(directory) / MODEL_NAME)
+    actual = (hashlib.sha256(model_bytes).hexdigest() if model_bytes is not None
+              else sha256_file(Path(directory) / MODEL_NAME))
     if recorded != actual:
         raise CheckpointError(f"{directory}/{MODEL_NAME} does not match its manifest (sha256 {actual[:12]} != "
                               f"{str(recorded)[:12]}): the file is corrupt or was replaced; restore or retrain it")

@@ -52,6 +52,12 @@ from .rewards import (
 )
 
 
+def observation_space(dim: int) -> gym.spaces.Box:
+    """The observation space of a training env whose encoder makes ``dim`` values: float32 in [0, 1]^dim
+    (also what loading a checkpoint gives its model: ``SB3Planner.checkpoint_objects``)."""
+    return gym.spaces.Box(0.0, 1.0, shape=(dim,), dtype=np.float32)
+
+
 class STEEnv(gym.Env):
     """Source term estimation as a gymnasium environment.
 
@@ -84,7 +90,7 @@ class STEEnv(gym.Env):
         self.actions = actions or ContinuousHeading()
         self.action_space = self.actions.space()
         self.cessation = cessation
-        self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(self.encoder.dim,), dtype=np.float32)
+        self.observation_space = observation_space(self.encoder.dim)
         self._scenario: Scenario | None = None
 
     # ---- episode ------------------------------------------------------------------------------

@@ -115,6 +115,14 @@ class SB3Planner(LearnedPlanner):
     #: its default, so results folders made before the options existed stay bound to the same config.
     EVAL_DEFAULTS: ClassVar[dict] = {"action": "deterministic", "feasible": False}
     ACTION_CHOICES: ClassVar[tuple[str, ...]] = ("deterministic", "stochastic", "circular_mean")
+    #: The name ``build_model`` gives SB3 for the policy (``model_class.policy_aliases``): its class is
+    #: what loading a checkpoint uses (unless the model class's ``checkpoint_classes`` names one).
+    policy_alias: ClassVar[str] = "MlpPolicy"
+    #: Saved entries SB3 rebuilds when it loads a model or at the next ``learn`` (schedules, the last
+    #: observation, episode statistics): loading passes None for them instead of unpickling them.
+    REBUILT_ON_LOAD: ClassVar[tuple[str, ...]] = ("lr_schedule", "exploration_schedule", "_last_obs",
+                                                  "_last_original_obs", "_last_episode_starts", "ep_info_buffer",
+                                                  "ep_success_buffer")
 
     def __init__(self, checkpoint: str | Path | None = None, variant: str = "default",
                  action: str = "deterministic", feasible: bool = False):
@@ -263,43 +271,59 @@ class SB3Planner(LearnedPlanner):
 
     # ---- evaluation ---------------------------------------------------------------------------
     def checkpoint_objects(self) -> dict[str, Any]:
-        """Entries of a checkpoint's saved data that loading takes from code instead of unpickling them
-        (SB3's ``custom_objects``): the model class's own classes (``checkpoint_classes``, e.g. its
-        replay buffer: named by module path in the file, so a module move would break every older
-        checkpoint) and, for an agent that overrides this, config objects it rebuilds from the
-        manifest's config.  Called after ``cfg`` is the manifest's."""
-        return dict(getattr(self.model_class, "checkpoint_classes", {}))
+        """A value from code for every entry of a checkpoint's saved data that SB3 would unpickle (SB3's
+        ``custom_objects``; ``model_file.load_model`` refuses a pickled entry missing here, so loading
+        runs no code from the file): the spaces (``observation_space``, ``action_space.space()``), the
+        model class's classes (``checkpoint_classes``: named by module path in the file, so a module
+        move would break every older checkpoint; else the policy of ``policy_alias`` and SB3's
+        ``ReplayBuffer``), ``train_freq`` (the config's, else the model class's default), ``None`` for
+        what SB3 rebuilds on loading or at the next ``learn`` (``REBUILT_ON_LOAD`` and the model class's
+        ``checkpoint_rebuilt``) and, for an agent that overrides this, config objects it rebuilds from
+        the manifest's config (CIG-RL's ``curiosity_cfg``).  Called after ``cfg`` is the manifest's."""
+        import inspect
+
+        from stable_baselines3.common.buffers import ReplayBuffer
+
+        model_class = self.model_class
+        classes = dict(getattr(model_class, "checkpoint_classes", {}))
+        if "policy_class" not in classes:
+            classes["policy_class"] = model_class.policy_aliases[self.policy_alias]
+        classes.setdefault("replay_buffer_class", ReplayBuffer)
+        train_freq = getattr(self.cfg, "train_freq", None)
+        if train_freq is None:
+            train_freq = inspect.signature(model_class.__init__).parameters["train_freq"].default
+        rebuilt = (*self.REBUILT_ON_LOAD, *getattr(model_class, "checkpoint_rebuilt", ()))
+        return {"observation_space": self.observation_space(), "action_space": self.actions().space(),
+                "train_freq": train_freq, **dict.fromkeys(rebuilt), **classes}
+
+    def observation_space(self):
+        """The training env's observation space: the encoder's values in [0, 1] (``env.observation_space``)."""
+        from .env import observation_space
+
+        return observation_space(self.make_encoder().dim)
 
     def _load_checkpoint(self, checkpoint: str | Path) -> None:
+        from .model_file import load_model
+
         directory = resolve_checkpoint(checkpoint)
-        manifest = verified_manifest(directory, self.name)
+        model_bytes = (directory / MODEL_NAME).read_bytes()
+        manifest = verified_manifest(directory, self.name, model_bytes)
         try:
             cfg = config_from_dict(self.config_class, manifest["agent_config"])
             check_config(cfg)
             variant = manifest["variant"]
         except (KeyError, TypeError, ValueError) as err:
-            raise CheckpointError(f"{directory}/{MANIFEST_NAME} has no usable {self.name} config ({err}); it was "
+            raise CheckpointError(f"{directory}/{MODEL_NAME} has no usable {self.name} config ({err}); it was "
                                   "written by an incompatible ste-bench version: retrain it") from None
         self.cfg, self.variant = cfg, variant
-        try:
-            model = self.model_class.load(directory / MODEL_NAME, device="cpu",
-                                          custom_objects=self.checkpoint_objects())
-        except Exception as err:  # SB3 raises many types for a damaged zip
-            raise CheckpointError(f"{directory}/{MODEL_NAME} cannot be loaded ({type(err).__name__}: {err}); "
-                                  "retrain it with `ste-bench train`") from None
+        # No code from the file runs: every pickled entry comes from checkpoint_objects (model_file).
+        model = load_model(self.model_class, model_bytes, directory / MODEL_NAME, self.checkpoint_objects(), manifest)
         # Parallelism is across episodes (one process per core), never inside one forward pass.
         import torch
 
         torch.set_num_threads(1)
         self.manifest = manifest
         self.checkpoint = str(directory)
-        expected = self.make_encoder().dim
-        if int(model.observation_space.shape[0]) != expected:
-            raise CheckpointError(f"{directory}: the model expects {model.observation_space.shape[0]} inputs but "
-                                  f"the {self.cfg.encoder!r} encoder makes {expected}; retrain the checkpoint")
-        if model.action_space != self.actions().space():
-            raise CheckpointError(f"{directory}: the model's actions {model.action_space} are not the config's "
-                                  f"{self.actions().space()}; retrain the checkpoint")
         self.policy = model.policy
         self.policy.set_training_mode(False)
         gaussian = hasattr(getattr(self.policy, "actor", None), "get_action_dist_params")

@@ -9,12 +9,18 @@ checkpoint's episode count, and the scenario stream restarts at the first episod
 not finish.  A resumed run is a faithful continuation, not a bit-identical replay of an uninterrupted
 one (the torch and SB3 generators are not restored mid-stream).
 
-A different config, profile or seed in an existing folder is refused (nothing is touched).
+A different config, profile or seed in an existing folder is refused (nothing is touched), and so is a
+second training into a folder another one holds (``training_lock``).  The model loads without running
+code from model.zip (``model_file.load_model``); the replay buffer is SB3's pickle, so resuming trusts
+the folder (a warning says so).
 """
 
 from __future__ import annotations
 
 import csv
+import errno
+import hashlib
+import json
 import math
 import sys
 import time
@@ -134,55 +140,174 @@ class _Run:
         stats = model.pop_curiosity_stats() if hasattr(model, "pop_curiosity_stats") else {}
         ent = getattr(model, "log_ent_coef", None)
         ent_coef = float(ent.detach().exp()) if ent is not None else float("nan")
-        self._writer.writerow([
-            self.episodes, model.num_timesteps, model._n_updates, f"{self.wall():.3f}", info.get("scenario_id", -1),
-            f"{ret:.6g}", length, int(bool(info.get("is_success", False))), info.get("reason", ""),
-            f"{info.get('error_m', math.nan):.4g}", f"{stats.get('r_a', math.nan):.6g}",
-            f"{stats.get('fwd', math.nan):.6g}", f"{stats.get('inv', math.nan):.6g}", f"{ent_coef:.6g}",
-        ])
+        try:
+            self._writer.writerow([
+                self.episodes, model.num_timesteps, model._n_updates, f"{self.wall():.3f}",
+                info.get("scenario_id", -1), f"{ret:.6g}", length, int(bool(info.get("is_success", False))),
+                info.get("reason", ""), f"{info.get('error_m', math.nan):.4g}", f"{stats.get('r_a', math.nan):.6g}",
+                f"{stats.get('fwd', math.nan):.6g}", f"{stats.get('inv', math.nan):.6g}", f"{ent_coef:.6g}",
+            ])
+        except OSError as err:  # a full disk surfaces when the buffer is flushed: name the file
+            raise OSError(err.errno, err.strerror or str(err), str(self.dir / LOG_NAME)) from err
 
     def save_checkpoint(self, model, status: str) -> None:
-        """Model, replay buffer and manifest, each written to a temporary name and renamed."""
-        self._log.flush()
-        tmp_model = self.dir / "model.tmp.zip"
-        model.save(tmp_model)
+        """Model, replay buffer and manifest, each written to a temporary name first and renamed only
+        when all three are written, so a failed write (a full disk) leaves the previous checkpoint
+        whole, names the file it was writing (``OSError.filename``) and leaves no temporary file."""
+        tmp_model, tmp_buf = self.dir / "model.tmp.zip", self.dir / "replay_buffer.tmp.pkl"
+        tmp_manifest = self.dir / (MANIFEST_NAME + ".tmp")
+        writing = self.dir / LOG_NAME
+        try:
+            self._log.flush()
+            writing = self.dir / MODEL_NAME
+            model.save(tmp_model)
+            if status != "complete":
+                writing = self.dir / BUFFER_NAME
+                model.save_replay_buffer(tmp_buf)
+            env = self.vec_env.envs[0].unwrapped
+            wall = self.wall()
+            manifest = {
+                **self.manifest, "status": status, "env_steps": int(model.num_timesteps),
+                "grad_steps": int(model._n_updates), "episodes": self.episodes, "wall_time_s": round(wall, 3),
+                "env_steps_per_s": round(model.num_timesteps / wall, 2) if wall > 0 else None,
+                "grad_steps_per_s": round(model._n_updates / wall, 2) if wall > 0 else None,
+                "scenario_stream": {"seed": env.train_seed, "next_episode": self.episodes},
+                "model_sha256": sha256_file(tmp_model), "updated": provenance.now_iso(),
+            }
+            writing = self.dir / MANIFEST_NAME
+            tmp_manifest.write_text(json.dumps(manifest, indent=2, sort_keys=False, default=str) + "\n")
+        except (OSError, RuntimeError) as err:
+            for tmp in (tmp_model, tmp_buf, tmp_manifest):
+                tmp.unlink(missing_ok=True)
+            if isinstance(err, RuntimeError) and not _is_write_failure(err):
+                raise
+            raise OSError(getattr(err, "errno", None) or errno.EIO, getattr(err, "strerror", None) or str(err),
+                          str(writing)) from err
         tmp_model.replace(self.dir / MODEL_NAME)
         if status != "complete":
-            tmp_buf = self.dir / "replay_buffer.tmp.pkl"
-            model.save_replay_buffer(tmp_buf)
             tmp_buf.replace(self.dir / BUFFER_NAME)
-        elif (self.dir / BUFFER_NAME).exists():
-            (self.dir / BUFFER_NAME).unlink()  # a finished run needs no buffer; it is the largest file
-        env = self.vec_env.envs[0].unwrapped
-        wall = self.wall()
-        self.manifest.update(
-            status=status, env_steps=int(model.num_timesteps), grad_steps=int(model._n_updates),
-            episodes=self.episodes, wall_time_s=round(wall, 3),
-            env_steps_per_s=round(model.num_timesteps / wall, 2) if wall > 0 else None,
-            grad_steps_per_s=round(model._n_updates / wall, 2) if wall > 0 else None,
-            scenario_stream={"seed": env.train_seed, "next_episode": self.episodes},
-            model_sha256=sha256_file(self.dir / MODEL_NAME), updated=provenance.now_iso(),
-        )
-        provenance.write_json_atomic(self.dir / MANIFEST_NAME, self.manifest)
+        else:
+            (self.dir / BUFFER_NAME).unlink(missing_ok=True)  # a finished run needs no buffer; the largest file
+        tmp_manifest.replace(self.dir / MANIFEST_NAME)
+        self.manifest = manifest
         self.last_checkpoint_step = int(model.num_timesteps)
 
+    def stamp(self, status: str, note: str) -> None:
+        """Record how this invocation ended in the manifest (``failed`` / ``interrupted``), the last
+        checkpoint's fields kept; best effort (on a full disk even this small write may fail)."""
+        try:
+            provenance.write_json_atomic(self.dir / MANIFEST_NAME, {**self.manifest, "status": status, "note": note,
+                                                                     "updated": provenance.now_iso()})
+        except OSError:
+            pass
+
     def close(self) -> None:
-        self._log.close()
+        try:
+            self._log.close()
+        except OSError:  # the rows are flushed at every checkpoint; an error on the way out says more
+            pass
         self.bar.close()
+
+
+def _is_write_failure(err: RuntimeError) -> bool:
+    """torch reports a failed write of a tensor file (a full disk) as a RuntimeError."""
+    text = str(err).lower()
+    return "write" in text and "fail" in text
+
+
+def _check_log(path: Path) -> None:
+    """Refuse a training log that training would not write into: a symbolic link (rows would land
+    outside the folder) or a file that is not a ste-bench training log.  Reads only."""
+    if path.is_symlink():
+        raise CheckpointError(f"{path} is a symbolic link (to {path.readlink()}); a training writes only its own "
+                              "files: replace it with the file itself, or move it away and rerun")
+    if path.exists():
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            header = fh.readline()
+        if header.strip() != ",".join(LOG_COLUMNS):
+            raise CheckpointError(f"{path} is not a ste-bench training log; move it away and rerun")
 
 
 def _cut_log(path: Path, episodes: int) -> None:
     """Keep the header and the first ``episodes`` rows (rows after the last checkpoint are replayed)."""
+    _check_log(path)
     if not path.exists():
         path.write_text(",".join(LOG_COLUMNS) + "\n")
         return
     lines = path.read_text().splitlines(keepends=True)
-    if not lines or lines[0].strip() != ",".join(LOG_COLUMNS):
-        raise CheckpointError(f"{path} is not a ste-bench training log; move it away and rerun")
     kept = lines[: episodes + 1]
     if kept and not kept[-1].endswith("\n"):
         kept = kept[:-1]  # a row cut by the interruption
     path.write_text("".join(kept))
+
+
+def training_lock(directory: Path):
+    """Hold the training folder (its ``.ste-bench.lock``, the flock of results folders): one writer per
+    folder; a second ``train`` into it is refused at once and changes nothing."""
+    from ...runner.locks import exclusive
+
+    return exclusive(Path(directory) / records.LOCK_NAME, lambda: CheckpointError(
+        f"another ste-bench train is writing into {directory} (it holds {records.LOCK_NAME}); wait for it to "
+        "finish, or train into another --out (nothing was changed)"))
+
+
+def _bound_manifest(directory: Path, binding: dict) -> dict | None:
+    """The folder's manifest (None for none) after checking that it is bound to ``binding``."""
+    manifest = read_manifest(directory)
+    if manifest is not None:
+        diff = records.first_difference({k: manifest.get(k) for k in binding}, binding)
+        if diff:
+            raise CheckpointError(f"{directory} holds a training with a different {diff}; "
+                                  "use another --out, --seed or --variant (nothing was changed)")
+    return manifest
+
+
+def _already_trained(directory: Path, manifest: dict | None) -> bool:
+    if manifest is not None and manifest.get("status") == "complete":
+        print(f"{directory}: already trained ({manifest['env_steps']} env steps); nothing to do", file=sys.stderr)
+        return True
+    return False
+
+
+def _resume(trainer: Trainer, directory: Path, manifest: dict, vec_env):
+    """The model of the folder's last checkpoint with its replay buffer, on ``vec_env``.
+
+    The model loads as for evaluation, running no code from model.zip (``model_file.load_model``).
+    The replay buffer is a pickle (SB3's ``save_replay_buffer``): unpickling it can run code, so
+    resuming trusts the folder, and says so.  Every check (the log, the model, the buffer) comes before
+    the first change to the folder.
+
+    Raises:
+        CheckpointError: the log is not the folder's own, model.zip or replay_buffer.pkl cannot be
+            loaded (one line naming the file).
+    """
+    from .model_file import load_model
+
+    _check_log(directory / LOG_NAME)
+    model_path = directory / MODEL_NAME
+    model_bytes = model_path.read_bytes()
+    if manifest.get("model_sha256") != hashlib.sha256(model_bytes).hexdigest():
+        raise CheckpointError(f"{model_path} does not match its manifest (sha256): the file is corrupt or was "
+                              "replaced; delete the folder to retrain from scratch")
+    model = load_model(trainer.model_class, model_bytes, model_path, trainer.checkpoint_objects(), manifest)
+    model.set_env(vec_env)
+    buffer = directory / BUFFER_NAME
+    if buffer.is_symlink():
+        raise CheckpointError(f"{buffer} is a symbolic link; a training reads only its own files: move it away "
+                              "to resume with an empty replay buffer")
+    if buffer.exists():
+        try:
+            model.load_replay_buffer(buffer)
+        except Exception as err:  # pickle and SB3 raise many types for a damaged file
+            text = (str(err).strip().splitlines() or [""])[0][:200]
+            raise CheckpointError(f"{buffer} cannot be read ({type(err).__name__}: {text}); delete it to resume "
+                                  "with an empty replay buffer, or delete the folder to retrain") from None
+        print(f"warning: resumed with the replay buffer {buffer}, a pickle (SB3's format): unpickling can run "
+              "code, so resume only a training folder you trust", file=sys.stderr)
+    else:
+        print(f"warning: {directory} has no {BUFFER_NAME}; resuming with an empty replay buffer", file=sys.stderr)
+    model._last_obs = None  # forces a reset: the interrupted episode is restarted
+    return model
 
 
 def train(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int, out_root: str | Path,
@@ -191,72 +316,94 @@ def train(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int, o
 
     ``trainer`` is a ``Trainer``: ``name``, ``variant``, ``config_dict()``,
     ``make_env(env_spec, seed)`` (a gymnasium env whose ``unwrapped`` has ``train_seed`` /
-    ``episode_index``), ``build_model(vec_env, profile, seed)`` and ``model_class`` (for loading).
-    Everything that can be refused (the config, the seed, a folder bound to another config, the env
-    and the model of a fresh run) is checked or built before the folder is created, so a refused
-    training leaves nothing on disk.
+    ``episode_index``), ``build_model(vec_env, profile, seed)``, ``model_class`` and
+    ``checkpoint_objects()`` (for loading).  Everything that can be refused (the config, the seed, a
+    folder bound to another config, the env and the model of a fresh run) is checked or built before
+    the folder is created, so a refused training leaves nothing on disk.  One writer per folder: the
+    run holds the folder's lock (``training_lock``) from its first write to its end, and checks the
+    folder again once it holds it.  A failure stamps the manifest ``failed`` (Ctrl-C / SIGTERM:
+    ``interrupted``) with a ``note``, the last checkpoint kept as the resume point; a kill leaves it
+    ``running``.
 
     Raises:
-        ValueError: an invalid config or seed (``CheckpointError``: a folder bound to another config, an
-            unreadable checkpoint).
+        ValueError: an invalid config or seed (``CheckpointError``: a folder bound to another config or
+            held by another training, an unreadable checkpoint, replay buffer or log).
+        OSError: a file cannot be written (a full disk); ``filename`` names it, no temporary file is left.
     """
     if not (isinstance(seed, int) and seed >= 0):
         raise ValueError(f"training seed {seed!r} must be an integer >= 0")
     env = env.replace(n_particles=profile.n_particles, max_steps=profile.max_steps)
     directory = training_dir(out_root, env.name, trainer.name, trainer.variant, profile.name, seed)
     binding = training_binding(trainer, env, profile, seed)
-    manifest = read_manifest(directory)
-    if manifest is not None:
-        bound = {k: manifest.get(k) for k in binding}
-        diff = records.first_difference(bound, binding)
-        if diff:
-            raise CheckpointError(f"{directory} holds a training with a different {diff}; "
-                                  "use another --out, --seed or --variant (nothing was changed)")
-        if manifest.get("status") == "complete":
-            print(f"{directory}: already trained ({manifest['env_steps']} env steps); nothing to do", file=sys.stderr)
-            return directory
+    manifest = _bound_manifest(directory, binding)
+    if _already_trained(directory, manifest):
+        return directory
     gym_env = trainer.make_env(env, seed)
     vec_env = DummyVecEnv([lambda: gym_env])
-    if manifest is None or not (directory / MODEL_NAME).exists():
-        model = trainer.build_model(vec_env, profile, seed)  # before the folder: a refused model leaves none
-        directory.mkdir(parents=True, exist_ok=True)
-        manifest = {**binding, "schema": SCHEMA, "status": "running", "created": provenance.now_iso(),
-                    "git_commit": provenance.git_commit(), "versions": _versions(), "env_steps": 0,
-                    "grad_steps": 0, "episodes": 0, "wall_time_s": 0.0, "resumes": 0}
-        _cut_log(directory / LOG_NAME, 0)
-        # Bind the folder to this config now, so a different one is refused even before the first checkpoint.
-        provenance.write_json_atomic(directory / MANIFEST_NAME, manifest)
-    else:
+    fresh = manifest is None or not (directory / MODEL_NAME).exists()
+    model = trainer.build_model(vec_env, profile, seed) if fresh else None  # before the folder: refused, none left
+    created = not directory.exists()
+    directory.mkdir(parents=True, exist_ok=True)
+    with training_lock(directory):
         try:
-            model = trainer.model_class.load(directory / MODEL_NAME, device="cpu",
-                                             custom_objects=trainer.checkpoint_objects())
-        except Exception as err:  # SB3 raises many types for a damaged zip
-            raise CheckpointError(f"{directory}/{MODEL_NAME} cannot be loaded ({type(err).__name__}: {err}); "
-                                  "delete the folder to retrain from scratch") from None
-        model.set_env(vec_env)
-        if (directory / BUFFER_NAME).exists():
-            model.load_replay_buffer(directory / BUFFER_NAME)
-        else:
-            print(f"warning: {directory} has no {BUFFER_NAME}; resuming with an empty replay buffer", file=sys.stderr)
-        model._last_obs = None  # forces a reset: the interrupted episode is restarted
-        manifest["resumes"] = int(manifest.get("resumes", 0)) + 1
-        manifest["git_commit_resume"] = provenance.git_commit()
-        _cut_log(directory / LOG_NAME, int(manifest.get("episodes", 0)))
+            manifest = _bound_manifest(directory, binding)  # again: another run may have written it meanwhile
+            if _already_trained(directory, manifest):
+                return directory
+            if manifest is None or not (directory / MODEL_NAME).exists():
+                if model is None:
+                    model = trainer.build_model(vec_env, profile, seed)
+                manifest = {**binding, "schema": SCHEMA, "status": "running", "created": provenance.now_iso(),
+                            "git_commit": provenance.git_commit(), "versions": _versions(), "env_steps": 0,
+                            "grad_steps": 0, "episodes": 0, "wall_time_s": 0.0, "resumes": 0}
+                _cut_log(directory / LOG_NAME, 0)
+                # Bind the folder to this config now, so a different one is refused even before the first checkpoint.
+                provenance.write_json_atomic(directory / MANIFEST_NAME, manifest)
+            else:
+                model = _resume(trainer, directory, manifest, vec_env)
+                manifest.pop("note", None)
+                manifest["resumes"] = int(manifest.get("resumes", 0)) + 1
+                manifest["git_commit_resume"] = provenance.git_commit()
+                _cut_log(directory / LOG_NAME, int(manifest.get("episodes", 0)))
+            _learn(model, directory, profile, manifest, vec_env, seed, progress)
+        except BaseException:
+            if created:
+                _remove_if_empty(directory)  # while holding the lock: no other run is using the folder
+            raise
+    return directory
+
+
+def _learn(model, directory: Path, profile: TrainingProfile, manifest: dict, vec_env, seed: int,
+           progress: bool) -> None:
+    """Run ``model`` to the profile's budget from where the manifest says, checkpointing on the way."""
+    gym_env = vec_env.envs[0]
     gym_env.unwrapped.train_seed, gym_env.unwrapped.episode_index = seed, int(manifest.get("episodes", 0))
     run = _Run(directory, profile, manifest, vec_env, progress)
-    status = "running"
     try:
         remaining = profile.total_steps - model.num_timesteps
         if remaining > 0:
             model.learn(total_timesteps=remaining, callback=_TrainingCallback(run), reset_num_timesteps=False,
                         progress_bar=False)
-        status = "complete"
+        run.save_checkpoint(model, status="complete")
+    except KeyboardInterrupt:  # Ctrl-C / SIGTERM: the checkpoint already on disk stays the resume point
+        run.stamp("interrupted", f"interrupted {provenance.now_iso()}; rerun the same command to resume")
+        raise
+    except Exception as err:
+        text = (str(err).strip().splitlines() or [""])[0][:300]
+        run.stamp("failed", f"{type(err).__name__}: {text}; rerun the same command to resume from the last "
+                            "checkpoint")
+        raise
     finally:
-        # On Ctrl-C the checkpoint already on disk stays the resume point; a finished run saves.
-        if status == "complete":
-            run.save_checkpoint(model, status="complete")
         run.close()
-    return directory
+
+
+def _remove_if_empty(directory: Path) -> None:
+    """Undo the folder a refused or failed first run created (only when nothing but the lock is in it)."""
+    try:
+        if all(p.name == records.LOCK_NAME for p in directory.iterdir()):
+            (directory / records.LOCK_NAME).unlink(missing_ok=True)
+            directory.rmdir()
+    except OSError:
+        pass
 
 
 def _versions() -> dict:

@@ -348,6 +348,9 @@ class RecurrentDDPG(OffPolicyAlgorithm):
     #: ``custom_objects``, ``SB3Planner.checkpoint_objects``), so a checkpoint outlives a module move.
     checkpoint_classes: ClassVar[dict] = {"policy_class": RecurrentDDPGPolicy,
                                           "replay_buffer_class": SequenceReplayBuffer}
+    #: Saved entries that loading leaves to ``_setup_model`` (``SB3Planner.checkpoint_objects`` passes None
+    #: instead of unpickling them): the pickled generator of older checkpoints (now ``_rng_state``, JSON).
+    checkpoint_rebuilt: ClassVar[tuple[str, ...]] = ("_rng",)
 
     def __init__(self, policy: str | type[RecurrentDDPGPolicy] = "GRUPolicy", env=None,
                  learning_rate: float = 1e-4, actor_learning_rate: float = 1e-5, buffer_size: int = 100_000,
@@ -379,6 +382,9 @@ class RecurrentDDPG(OffPolicyAlgorithm):
         self._pending_hidden = None
         if getattr(self, "_rng", None) is None:  # a loaded model keeps its saved generator
             self._rng = np.random.default_rng(self.seed)
+            state = getattr(self, "_rng_state", None)
+            if state is not None:  # saved as plain JSON (``save``), never as a pickled Generator
+                self._rng.bit_generator.state = state
         self.loss_stats = {"critic": 0.0, "actor": 0.0, "batches": 0}
 
     def _create_aliases(self) -> None:
@@ -389,7 +395,13 @@ class RecurrentDDPG(OffPolicyAlgorithm):
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "actor", "critic", "actor_target", "critic_target",
-                "_rollout_hidden", "_pending_hidden"]
+                "_rollout_hidden", "_pending_hidden", "_rng"]
+
+    def save(self, path, exclude=None, include=None) -> None:
+        """SB3's ``save``, the window generator's state kept as plain JSON (``_rng_state``: its name and
+        integers) instead of a pickled ``Generator``, so loading it runs no code (``model_file``)."""
+        self._rng_state = self._rng.bit_generator.state
+        super().save(path, exclude, include)
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy", "actor.optimizer", "critic.optimizer"], []
