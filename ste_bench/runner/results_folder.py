@@ -45,7 +45,7 @@ class ResultsFolder:
         works on a read-only copy).  Raises ``records.ResultsError`` for another config or a corrupt file."""
         if not self.directory.exists() or records.check_compatible(self.directory, self.config) is None:
             return False
-        done, truncated = records.done_ids(self.directory)
+        done, truncated = records.done_ids(self.directory, self.config)
         return not truncated and set(ids) <= done
 
     def state(self, ids: list[int]) -> tuple[str, str, int]:
@@ -61,7 +61,7 @@ class ResultsFolder:
             return "stale", " ".join(str(err).split()), len(ids)
         if not (self.directory / records.CSV_NAME).exists():
             return "evaluate", f"{len(ids)} episodes", len(ids)
-        have, truncated = records.done_ids(self.directory)  # a corrupt file raises: a failed cell
+        have, truncated = records.done_ids(self.directory, self.config)  # a corrupt file raises: a failed cell
         missing = [i for i in ids if i not in have]
         if not missing:
             return "skip", f"{len(ids)}/{len(ids)} rows", 0
@@ -86,8 +86,16 @@ class ResultsFolder:
         self.directory.mkdir(parents=True, exist_ok=True)
         try:
             with records.results_lock(self.directory):
+                csv_path = self.directory / records.CSV_NAME
+                if csv_path.exists():  # rows that cannot be appended are refused before the manifest changes
+                    records.RowWriter(csv_path).close()
                 done = records.prepare_run_dir(self.directory, self.config, record, repair=repair)
-                run = FolderRun(done, records.RowWriter(self.directory / records.CSV_NAME))
+                try:
+                    writer = records.RowWriter(csv_path)
+                except OSError:
+                    records.finish_run(self.directory, "failed", 0)  # never a record left "running"
+                    raise
+                run = FolderRun(done, writer)
                 try:
                     yield run
                 finally:
