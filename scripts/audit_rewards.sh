@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# The reward audit of every learned planner under its default config (docs/learned_planners.md):
+# `ste-bench audit` on env1 and env2, 60 validation scenarios (eval branch, seed 7), the `short`
+# training env; Markdown and JSON into results/audit/, then the summary table of the doc.
+# Then the readings of CIG-RL's reward that the doc compares (--set).  About 25 core-minutes; two at a time.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PY:-.venv/bin/python}
+OUT=results/audit
+mkdir -p "$OUT"
+export NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1
+one() {  # name, then the audit's arguments
+  local name=$1; shift
+  "$PY" -m ste_bench.cli audit --episodes 60 --seed 7 --no-progress --markdown "$OUT/$name.md" --json "$OUT/$name.json" "$@" > /dev/null
+  echo "audit: $name done" >&2
+}
+jobs_list=()
+for env in env1 env2; do
+  for agent in cig_rl pc_dqn agdc aid_rl gmm_ig_rl mvg_rddpg; do
+    jobs_list+=("${agent}_${env} --agent $agent --env $env")
+  done
+  jobs_list+=("cig_rl_metres_${env} --agent cig_rl --env $env --set reward.distance_units=metres")
+  jobs_list+=("cig_rl_cells200_${env} --agent cig_rl --env $env --set reward.mi_cells=200")
+  jobs_list+=("cig_rl_mi_x30_${env} --agent cig_rl --env $env --set reward.information_weight=30")
+done
+running=0
+for job in "${jobs_list[@]}"; do
+  # shellcheck disable=SC2086
+  one $job &
+  running=$((running + 1))
+  if (( running >= ${AUDIT_JOBS:-2} )); then wait -n; running=$((running - 1)); fi
+done
+wait
+"$PY" scripts/audit_summary.py "$OUT"
