@@ -340,7 +340,7 @@ def _cmd_audit(args) -> int:
     from .envs import load_env
 
     env = load_env(args.env)
-    overrides = parse_config(args.set, "--set")
+    overrides = parse_config(args.set, "--set", dotted=True)
     result = audit(args.agent, env, variant=args.variant, profile=args.profile, seed=args.seed,
                    episodes=args.episodes, checkpoint=args.checkpoint, progress=not args.no_progress,
                    overrides=overrides)

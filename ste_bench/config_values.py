@@ -29,26 +29,31 @@ def parse_config_value(raw: str):
                      'a bare word, a quoted "string" or a [list]')
 
 
-def split_config(items: list[str], option: str = "--config") -> list[tuple[str, str]]:
-    """``["k=v", ...]`` -> ``[(k, raw v), ...]``; raises ValueError naming ``option`` on a bad item."""
+_EXAMPLES = {"--config": "jitter=0.2", "--set": "reward.trace_floor=1.0"}
+
+
+def split_config(items: list[str], option: str = "--config", dotted: bool = False) -> list[tuple[str, str]]:
+    """``["k=v", ...]`` -> ``[(k, raw v), ...]``; raises ValueError naming ``option`` on a bad item.
+    ``dotted``: a key may be a dotted path of identifiers (``reward.trace_floor``)."""
     out = []
     for item in items:
         key, sep, raw = item.partition("=")
         key = key.strip()
-        if not sep or not key.isidentifier():
+        parts = key.split(".") if dotted else [key]
+        if not sep or not all(p.isidentifier() for p in parts):
             raise ValueError(f"{option} {item!r} must look like KEY=VALUE (e.g. {option} "
-                             f"{'jitter=0.2' if option == '--config' else 'n_particles=1000'})")
+                             f"{_EXAMPLES.get(option, 'n_particles=1000')})")
         out.append((key, raw.strip()))
     return out
 
 
-def parse_config(items: list[str], option: str = "--config") -> dict:
+def parse_config(items: list[str], option: str = "--config", dotted: bool = False) -> dict:
     """``["k=v", ...]`` -> ``{k: parsed v}``; a repeated key keeps the last value.
 
     Errors name the option and the key: ``--config n_headings: value '[1,' does not parse: ...``.
     """
     out = {}
-    for key, raw in split_config(items, option):
+    for key, raw in split_config(items, option, dotted):
         try:
             out[key] = parse_config_value(raw)
         except ValueError as err:

@@ -89,5 +89,10 @@ def test_a_reading_of_the_reward_is_audited_through_set(capsys):
     assert scaled.variant == "default reward.scale=2.0"
     for a, b in zip(base.behaviours[0].episodes, scaled.behaviours[0].episodes, strict=True):
         assert b.undiscounted == pytest.approx(2.0 * a.undiscounted)  # the same episode, every reward doubled
+    assert main(["audit", "--agent", "cig_rl", "--env", "1", "--profile", "smoke", "--episodes", "1",
+                 "--no-progress", "--set", "reward.scale=2.0"]) == 0
+    assert "variant `default reward.scale=2.0`" in capsys.readouterr().out
     assert main(["audit", "--agent", "cig_rl", "--env", "1", "--set", "reward.no_such=1"]) == 2
     assert "no_such" in capsys.readouterr().err
+    assert main(["audit", "--agent", "cig_rl", "--env", "1", "--set", "reward..x=1"]) == 2
+    assert "must look like KEY=VALUE" in capsys.readouterr().err
