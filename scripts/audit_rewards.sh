@@ -2,7 +2,8 @@
 # The reward audit of every learned planner under its default config (docs/learned_planners.md):
 # `ste-bench audit` on env1 and env2, 60 validation scenarios (eval branch, seed 7), the `short`
 # training env; Markdown and JSON into results/audit/, then the summary table of the doc.
-# Then the readings of CIG-RL's reward that the doc compares (--set).  About 25 core-minutes; two at a time.
+# Then the readings of CIG-RL's reward that the doc compares (--set).  About 25 core-minutes; two at a time
+# (AUDIT_JOBS); SKIP_DONE=1 keeps the audits already written.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -25,6 +26,8 @@ for env in env1 env2; do
 done
 running=0
 for job in "${jobs_list[@]}"; do
+  name=${job%% *}
+  if [[ -n "${SKIP_DONE:-}" && -f "$OUT/$name.json" ]]; then continue; fi  # resume: keep finished audits
   # shellcheck disable=SC2086
   one $job &
   running=$((running + 1))
