@@ -19,3 +19,10 @@ def test_the_generated_results_tables_are_up_to_date():
                          capture_output=True, text=True, timeout=600, cwd=ROOT,
                          env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert res.returncode == 0, (res.stdout + res.stderr)[-3000:] + "\nrun scripts/results_table.py to regenerate"
+
+
+def test_the_reward_audit_summary_matches_the_committed_audits():
+    res = subprocess.run([sys.executable, str(ROOT / "scripts" / "audit_summary.py"), "--check"],
+                         capture_output=True, text=True, timeout=120, cwd=ROOT,
+                         env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert res.returncode == 0, (res.stdout + res.stderr)[-2000:] + "\nrun scripts/audit_summary.py to regenerate"
