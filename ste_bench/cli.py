@@ -109,6 +109,10 @@ def _cmd_run(args) -> int:
     df = df[df["scenario_id"].isin(result.scenario_ids)]
     header = (f"{df['planner'].iloc[0] if len(df) else args.agent} on {env.name} (v{env.version}), "
               f"{where} -> {result.run_dir} [{result.n_new} new, {result.n_skipped} already there]")
+    if env.has_mismatch:
+        from .sim.mismatch import describe
+
+        header += f"\n  model mismatch: {describe(env)}"
     print_summary(df, env.success_radius, header)
     return 0
 

@@ -54,7 +54,7 @@ def test_cli_writes_the_same_files_and_only_its_own(tmp_path, capsys):
     (tmp_path / "figures" / "keep.png").write_bytes(b"x")
     assert main(["tables", "--results", str(FIXTURE), "--out", str(tmp_path), "--paper", str(PAPER), "--skip-bad"]) == 0
     out = capsys.readouterr().out
-    assert "11 files" in out
+    assert "13 files" in out
     # Every skipped folder is named on the console with its reason, the bad one marked.
     assert "skipped env1/mislabelled (bad; --skip-bad): its manifest says planner 'infotaxis'" in out
     assert "skipped stop_1m/env1/entrotaxis: its manifest's stop rule is position_std_m < 0.1" in out

@@ -18,7 +18,15 @@ naming the field, the value and what is expected:
 * ``step_length``, the success radii, ``sigma_env`` and ``convergence_threshold`` are finite and > 0,
   ``beta`` finite and >= 0; ``convergence_metric`` is one of ``CONVERGENCE_METRICS``;
 * ``start`` / ``source`` are None or a finite (x, y) pair inside the area;
-* ``name`` is a safe path component (``ste_bench.names.check_name``): results go to ``OUT/<name>/...``.
+* ``name`` is a safe path component (``ste_bench.names.check_name``): results go to ``OUT/<name>/...``;
+* the model-mismatch fields (``MODEL_FIELDS``, ``sim/mismatch.py``): relative errors ``mismatch_D``,
+  ``mismatch_tau`` > -1 and ``mismatch_V`` >= -1 (below 1 in magnitude with ``mismatch_draw =
+  "uniform"``), ``mismatch_chi_deg`` within [-180, 180], ``mismatch_draw`` one of ``MISMATCH_DRAWS``,
+  ``meander_std_deg`` within [0, 180] and ``meander_corr_steps`` > 0.
+
+The model-mismatch fields default to "no mismatch" (the filter knows the true plume, as in the paper)
+and are left out of ``to_dict`` and so of the fingerprint and the manifest while they hold their
+defaults: an env without mismatch is the env it always was, and its results folders stay its own.
 
 A TOML file may hold only the known tables and keys (a typo is refused rather than ignored).
 """
@@ -37,6 +45,12 @@ from pathlib import Path
 from ..names import check_name
 
 CONVERGENCE_METRICS = ("position_std_m", "normalised_std")
+#: How the model errors apply per scenario (``sim/mismatch.py``): as given, or each drawn uniformly
+#: from [-|e|, +|e|] on the scenario's own seed branch.
+MISMATCH_DRAWS = ("fixed", "uniform")
+#: The model-mismatch fields and their defaults (no mismatch): omitted from ``to_dict`` at these values.
+MODEL_FIELDS = {"mismatch_D": 0.0, "mismatch_tau": 0.0, "mismatch_V": 0.0, "mismatch_chi_deg": 0.0,
+                "mismatch_draw": "fixed", "meander_std_deg": 0.0, "meander_corr_steps": 20.0}
 
 
 class EnvSpecError(ValueError):
@@ -125,6 +139,14 @@ class EnvSpec:
     q_prior: tuple[float, float]
     convergence_metric: str
     convergence_threshold: float
+    # Model mismatch (sim/mismatch.py): the plume the filter and the planners assume against the truth.
+    mismatch_D: float = 0.0            # relative error of the assumed diffusivity: D (1 + e)
+    mismatch_tau: float = 0.0          # relative error of the assumed particle lifetime
+    mismatch_V: float = 0.0            # relative error of the assumed wind speed
+    mismatch_chi_deg: float = 0.0      # error of the assumed wind direction, deg
+    mismatch_draw: str = "fixed"       # "fixed": the errors as given; "uniform": drawn per scenario
+    meander_std_deg: float = 0.0       # stationary std of the true wind direction around its mean, deg
+    meander_corr_steps: float = 20.0   # correlation time of that meander, in steps
 
     def __post_init__(self) -> None:
         check_name("env name", self.name)
@@ -164,6 +186,37 @@ class EnvSpec:
             if not (math.isfinite(xy[0]) and math.isfinite(xy[1]) and self.contains(*xy)):
                 raise EnvSpecError(w, field, pos, expected.replace("must be", "lies outside the area; it must be"))
             put(field, xy)
+        self._check_model_fields(put)
+
+    def _check_model_fields(self, put) -> None:
+        """Validate and normalise the model-mismatch fields (module docstring)."""
+        w = self.name
+        draw = self.mismatch_draw
+        if not (isinstance(draw, str) and draw in MISMATCH_DRAWS):
+            raise EnvSpecError(w, "mismatch_draw", draw, f"must be one of {', '.join(MISMATCH_DRAWS)}")
+        uniform = draw == "uniform"
+        rules = {  # field: (low, low allowed, high, high allowed, what it means)
+            "mismatch_D": (-1.0, False, 1.0 if uniform else math.inf, False, "a relative error"),
+            "mismatch_tau": (-1.0, False, 1.0 if uniform else math.inf, False, "a relative error"),
+            "mismatch_V": (-1.0, True, 1.0 if uniform else math.inf, uniform, "a relative error"),
+            "mismatch_chi_deg": (-180.0, True, 180.0, True, "an angle error in degrees"),
+            "meander_std_deg": (0.0, True, 180.0, True, "a standard deviation in degrees"),
+            "meander_corr_steps": (0.0, False, math.inf, False, "a correlation time in steps"),
+        }
+        for field, (lo, lo_ok, hi, hi_ok, what) in rules.items():
+            v = getattr(self, field)
+            ok = _is_real(v) and math.isfinite(v) and (v >= lo if lo_ok else v > lo) and (v <= hi if hi_ok else v < hi)
+            if not ok:
+                bounds = f"{'[' if lo_ok else '('}{lo:g}, {hi:g}{']' if hi_ok else ')'}"
+                extra = " (with mismatch_draw = uniform the error is drawn from [-|e|, +|e|])" if uniform else ""
+                raise EnvSpecError(w, field, v, f"must be {what}, a finite number in {bounds}{extra}")
+            put(field, float(v))
+
+    @property
+    def has_mismatch(self) -> bool:
+        """True when the filter's model differs from the truth (an error or a meander is set)."""
+        return any(getattr(self, f) != d for f, d in MODEL_FIELDS.items() if f not in ("mismatch_draw",
+                                                                                     "meander_corr_steps"))
 
     @property
     def area(self) -> tuple[float, float, float, float]:
@@ -175,7 +228,12 @@ class EnvSpec:
         return self.x_range[0] <= x <= self.x_range[1] and self.y_range[0] <= y <= self.y_range[1]
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """Every field, except the model-mismatch ones that hold their defaults (module docstring)."""
+        d = asdict(self)
+        for f, default in MODEL_FIELDS.items():
+            if d[f] == default:
+                del d[f]
+        return d
 
     def fingerprint(self) -> str:
         """sha256 of the resolved spec: results made under another spec are refused on resume."""
@@ -215,9 +273,15 @@ _TOML = {
     "sensor": {"sigma_env": "sigma_env", "beta": "beta"},
     "filter": {"n_particles": "n_particles", "q_prior": "q_prior", "convergence_metric": "convergence_metric",
                "convergence_threshold": "convergence_threshold"},
+    "mismatch": {"D": "mismatch_D", "tau": "mismatch_tau", "V": "mismatch_V", "chi_deg": "mismatch_chi_deg",
+                 "draw": "mismatch_draw"},
+    "meander": {"std_deg": "meander_std_deg", "corr_steps": "meander_corr_steps"},
 }
-_OPTIONAL_TABLES = ("start", "source")
-_OPTIONAL_KEYS = ("description", "train_success_radius", "position")
+_OPTIONAL_TABLES = ("start", "source", "mismatch", "meander")
+#: (table, key) pairs that may be left out; every key of the model tables may.
+_OPTIONAL_KEYS = {(None, "description"), ("episode", "train_success_radius"), ("start", "position"),
+                  ("source", "position"), *(("mismatch", k) for k in _TOML["mismatch"]),
+                  *(("meander", k) for k in _TOML["meander"])}
 _TOML_KEY = {f: (k if t is None else f"[{t}] {k}") for t, keys in _TOML.items() for k, f in keys.items()}
 _FIX = "compare with ste_bench/envs/env1.toml"
 
@@ -248,7 +312,7 @@ def env_from_toml_text(text: str, where: str) -> EnvSpec:
         for key, field in keys.items():
             if key in section:
                 values[field] = section[key]
-            elif key not in _OPTIONAL_KEYS:
+            elif (table, key) not in _OPTIONAL_KEYS:
                 label = key if table is None else f"[{table}] {key}"
                 raise ValueError(f"{where}: missing key '{key}' ({label}); {_FIX}")
     unknown = [k for k in data if k not in _TOML and k not in _TOML[None]]

@@ -6,6 +6,8 @@ A bad value is refused in one line naming the option, the field and what is expe
 
 from __future__ import annotations
 
+import dataclasses
+
 from ..config_values import parse_config_value, split_config
 from . import EnvSpec, EnvSpecError
 
@@ -25,7 +27,7 @@ def apply_env_overrides(env: EnvSpec, items: list[str], frozen: bool) -> EnvSpec
     """
     if not items:
         return env
-    fields = env.to_dict()
+    fields = [f.name for f in dataclasses.fields(env)]  # to_dict leaves out the model fields at their defaults
     editable = ", ".join(k for k in fields if k not in _FIXED_FIELDS)
     changes, raws = {}, {}
     for key, raw in split_config(items, "--env-set"):

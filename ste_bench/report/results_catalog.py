@@ -1,7 +1,8 @@
 """The results folders that `make tables` reads: found, checked against their manifests, described.
 
 A results root (``results/``) holds ``<env>/<planner>[__<label>]/`` folders under the env's own stop
-rule and ``stop_1m/<env>/...`` folders made with ``--env-set convergence_threshold=1.0``.  ``scan``
+rule, ``stop_1m/<env>/...`` folders made with ``--env-set convergence_threshold=1.0`` and
+``robustness/<level>/<env>/...`` folders made under a model-mismatch level (``sim.mismatch.LEVELS``).  ``scan``
 reads every folder of the envs asked for under one rule and returns a ``Folder`` per usable folder
 plus a ``Skip`` (with its one-line reason) per refused one.  A folder is used only when it reads and its
 manifest agrees with where it lies:
@@ -12,6 +13,8 @@ manifest agrees with where it lies:
 * the stop rule in ``manifest.json["config"]["env"]["spec"]`` is the one the root stands for (the
   env preset's rule under ``results/<env>/``, ``position_std_m < 1.0`` under ``results/stop_1m/``),
   read from the manifest rather than trusted from the folder name;
+* so is the model mismatch (``sim.mismatch.level_of``): none outside ``robustness/``, the level the
+  folder lies under inside it;
 * ``episodes.csv`` reads cleanly (no truncated final row, from a run still writing or killed: rerun
   the evaluation or ``--repair`` it; no binary or foreign file, no duplicate scenario id, no row of
   another folder) and holds at least one row.
@@ -33,13 +36,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..runner.records import CSV_NAME, MANIFEST_NAME, ResultsError, load_results, read_manifest
+from ..sim.mismatch import LEVELS, level_of
 
 #: Where each stop rule's folders live under the results root, and the rule itself (None: the env
 #: preset's own rule).
 RULES = {
-    "default": {"subdir": "", "metric": None, "threshold": None},
-    "stop_1m": {"subdir": "stop_1m", "metric": "position_std_m", "threshold": 1.0},
+    "default": {"subdir": "", "metric": None, "threshold": None, "model": "none"},
+    "stop_1m": {"subdir": "stop_1m", "metric": "position_std_m", "threshold": 1.0, "model": "none"},
 }
+#: The robustness table's model-mismatch levels (``sim.mismatch.LEVELS``): ``robustness/<level>/<env>/``,
+#: under the env preset's stop rule, each folder's model read from its manifest.
+RULES.update({f"robust_{level}": {"subdir": f"robustness/{level}", "metric": None, "threshold": None,
+                                  "model": level} for level in LEVELS if level != "none"})
 
 
 @dataclass(frozen=True)
@@ -138,6 +146,11 @@ def describe(path: Path, rel: str, env: str, rule: str) -> tuple[Folder | None, 
     if (metric, threshold) != want_rule:
         return None, Skip(rel, f"its manifest's stop rule is {metric} < {threshold:g}, but folders "
                                f"here must use {want_rule[0]} < {want_rule[1]:g}")
+    level = level_of(spec)
+    if level != want["model"]:
+        what = "no model mismatch" if want["model"] == "none" else f"the mismatch level {want['model']!r}"
+        return None, Skip(rel, f"its manifest's model mismatch is {level or 'not one of the levels'!s}, but "
+                               f"folders here must have {what} (`ste_bench/sim/mismatch.py`)")
     try:
         df = load_results(path, config)
     except ResultsError as err:

@@ -1,8 +1,10 @@
-"""`make tables`: the paper's Tables III-VI and a stop-rule table from ``results/``, in Markdown and LaTeX.
+"""`make tables`: the paper's Tables III-VI, a stop-rule and a robustness table from ``results/``, in Markdown
+and LaTeX.
 
 ``make_tables(results, out, paper)`` reads the results folders (``results_catalog``), computes each
-cell (``row_stats``, on ``metrics``) and writes ``table3``, ``table4``, ``table5``, ``table6`` and
-``stop_rule`` as ``.md`` and ``.tex``, plus an index ``README.md``.  It never simulates or trains.
+cell (``row_stats``, on ``metrics``) and writes ``table3``, ``table4``, ``table5``, ``table6``,
+``stop_rule`` and ``robustness`` (``robustness_table``) as ``.md`` and ``.tex``, plus an index
+``README.md``.  It never simulates or trains.
 It writes nothing (``TablesError``, one line) when ``results`` is missing or holds no usable folder,
 when a results folder is bad (``results_catalog.Skip.bad``; ``skip_bad`` leaves such folders out), when
 ``paper`` is not the paper's numbers (``check_paper``), or when a table would fill fewer cells than the
@@ -39,6 +41,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import __version__
+from . import robustness_table
 from .metrics import Estimate
 from .results_catalog import RULES, Catalog, Folder, scan
 from .row_stats import StatsCache
@@ -63,7 +66,7 @@ REAL_ENVS = ("real_a", "real_b")
 ENV_TITLES = {"env1": "Env 1", "env2": "Env 2", "real_a": "Env A (`real_a`)", "real_b": "Env B (`real_b`)"}
 ALPHA = 0.05
 LEGACY_GRID = "public code's reading grid (20 values over z ± 3σ)"
-FILES = ("table3", "table4", "table5", "table6", "stop_rule")
+FILES = ("table3", "table4", "table5", "table6", "stop_rule", "robustness")
 
 
 def _fmt_g(x: float) -> str:
@@ -536,6 +539,13 @@ class Builder:
                         "open.", groups, [sec], notes, self._paired_md(tests))
         return b
 
+    # ------------------------------------------------------------------ robustness
+
+    def robustness(self) -> _Built:
+        order = [k for k, _ in PAPER_PLANNERS] + [k for k, _ in FLOORS]
+        table, used = robustness_table.build(self.cat, self.stats, SIM_ENVS, order, ENV_TITLES)
+        return _Built(table, used)
+
     def _rule_text(self, rule: str) -> str:
         from .results_catalog import _preset_rule
 
@@ -678,6 +688,8 @@ def _index(built: dict[str, _Built], cat: Catalog) -> str:
         "table5": "Table V, sensitivity to eta",
         "table6": "Table VI, real-world layouts (our simulated twins real_a, real_b): SR, SN, CT",
         "stop_rule": "stop-rule sensitivity: SR, MTD and rank under position std < 0.1 m and < 1 m",
+        "robustness": "robustness to model mismatch: SR, MTD when the filter's plume model is wrong (not in the "
+                      "paper)",
     }
     lines = [md_comment_lines(provenance(used)), "# paper_tables: the paper's tables from `results/`\n",
              "Every file here except `paper_numbers.toml` and `figures/` is written by `make tables` "
@@ -723,7 +735,7 @@ def _build(results: str | Path, paper: dict, skip_bad: bool) -> tuple[dict[str, 
         raise TablesError(bad_folders_message(cat))
     bld = Builder(cat, paper)
     built = {"table3": bld.table3(), "table4": bld.table4(), "table5": bld.table5(), "table6": bld.table6(),
-             "stop_rule": bld.stop_rule()}
+             "stop_rule": bld.stop_rule(), "robustness": bld.robustness()}
     out = {}
     for stem, b in built.items():
         note = incomplete_note(b.used)

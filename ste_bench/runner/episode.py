@@ -47,6 +47,7 @@ from ..belief.view import BeliefView
 from ..envs import EnvSpec
 from ..errors import PlannerError  # noqa: F401 (raised here; importable from here as before)
 from ..planner import STOP, Observation, Planner, Stop, Task
+from ..sim.mismatch import TruePlume, assumed_plume
 from ..sim.plume import concentration_at
 from ..sim.scenario import Scenario
 from ..sim.sensor import SensorModel
@@ -116,14 +117,16 @@ def make_sensor(env: EnvSpec) -> SensorModel:
 
 
 def make_task(env: EnvSpec, scenario: Scenario) -> Task:
-    """What the planner is told about ``scenario`` under ``env`` (no source position, no noise draws)."""
+    """What the planner is told about ``scenario`` under ``env`` (no source position, no noise draws).
+    ``Task.plume`` is the plume the filter assumes: the true one unless the env sets a model mismatch
+    (``sim/mismatch.py``)."""
     return Task(
         env_name=env.name,
         area=env.area,
         step_length=env.step_length,
         max_steps=env.max_steps,
         success_radius=env.success_radius,
-        plume=scenario.plume,
+        plume=assumed_plume(env, scenario),
         sensor=make_sensor(env),
         n_particles=env.n_particles,
         q_prior=env.q_prior,
@@ -139,7 +142,8 @@ def make_filter(task: Task, rng: np.random.Generator) -> ParticleFilter:
 
 
 def read_sensor(scenario: Scenario, k, sensor: SensorModel, rng: np.random.Generator, x: float, y: float) -> float:
-    """One noisy reading (Eq. 2) of the scenario's true plume at (x, y); ``k`` = ``plume.constants()``."""
+    """One noisy reading (Eq. 2) of the scenario's true plume at (x, y); ``k`` = the true plume's
+    ``constants()`` at this reading (``TruePlume.constants``)."""
     c = float(concentration_at(x, y, scenario.xs, scenario.ys, scenario.q, k))
     return sensor.sample(c, rng)
 
@@ -157,7 +161,8 @@ def _heading(planner: Planner, raw, scenario: Scenario, step: int) -> float:
 
 
 def _loop(planner: Planner, task: Task, scenario: Scenario, headings: list[float | Stop] | None = None,
-          move_limit: int | None = None, observer: Observer | None = None) -> dict:
+          move_limit: int | None = None, observer: Observer | None = None, truth: TruePlume | None = None
+          ) -> dict:
     """Run the episode loop; returns the raw outcome (see ``run_episode`` for the row).
 
     ``headings``, when given, receives every value ``act`` returned, in order: the headings, then
@@ -166,18 +171,22 @@ def _loop(planner: Planner, task: Task, scenario: Scenario, headings: list[float
     ``observer(step, (x, y), reading, belief)``, when given, is called once per step (step 0 = the
     start, after its reading) with the step's ``BeliefView``, before the stop rule acts on it and
     outside the timed ``act`` call; it draws nothing and changes nothing (``runner/trace.py``).
+
+    ``truth`` makes the readings (``run_episode`` passes the env's, with its meander if any); None: the
+    scenario's own plume at every step.
     """
     noise_rng, filter_rng, planner_rng = scenario.episode_rngs()
     pf = make_filter(task, filter_rng)
-    k = task.plume.constants()
+    if truth is None:
+        truth = TruePlume(scenario)
     limit = task.max_steps if move_limit is None else min(move_limit, task.max_steps)
 
-    def sense(x: float, y: float) -> tuple[float, bool]:
-        z = read_sensor(scenario, k, task.sensor, noise_rng, x, y)
+    def sense(x: float, y: float, t: int) -> tuple[float, bool]:
+        z = read_sensor(scenario, truth.constants(t), task.sensor, noise_rng, x, y)
         return z, bool(pf.update((x, y), z))
 
     x, y = float(scenario.start_x), float(scenario.start_y)
-    z, resampled = sense(x, y)
+    z, resampled = sense(x, y, 0)
     n_resamples = int(resampled)
     _call_user(planner, "reset", scenario, 0, task, planner_rng)
     times_ns: list[int] = []
@@ -219,7 +228,7 @@ def _loop(planner: Planner, task: Task, scenario: Scenario, headings: list[float
             break
         x, y = nx, ny
         steps += 1
-        z, resampled = sense(x, y)
+        z, resampled = sense(x, y, steps)
         n_resamples += int(resampled)
     est = np.asarray(pf.estimate(), dtype=np.float64)
     return {
@@ -250,7 +259,7 @@ def run_episode(planner: Planner, env: EnvSpec, scenario: Scenario, variant: str
     """
     t_start = time.perf_counter()
     task = make_task(env, scenario)
-    out = _loop(planner, task, scenario, observer=observer)
+    out = _loop(planner, task, scenario, observer=observer, truth=TruePlume(scenario, env))
     est_x, est_y = out["est"]
     error = math.hypot(est_x - scenario.xs, est_y - scenario.ys)
     converged = out["reason"] == "converged"

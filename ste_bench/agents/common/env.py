@@ -38,6 +38,7 @@ from ...belief.view import BeliefView
 from ...envs import EnvSpec
 from ...planner import STOP, Observation
 from ...runner.episode import make_filter, make_task, read_sensor
+from ...sim.mismatch import TruePlume
 from ...sim.scenario import Scenario, train_scenarios
 from .actions import ContinuousHeading, HeadingActions
 from .encoders import BeliefEncoder, GMMBeliefEncoder, make_encoder
@@ -113,7 +114,7 @@ class STEEnv(gym.Env):
         self.task = make_task(self.spec_env, scenario)
         self._noise_rng, filter_rng, _ = scenario.episode_rngs()
         self.pf = make_filter(self.task, filter_rng)
-        self._k = self.task.plume.constants()
+        self._truth = TruePlume(scenario, self.spec_env)  # the readings' plume (sim/mismatch.py)
         self.x, self.y = float(scenario.start_x), float(scenario.start_y)
         self.steps = 0
         self._sense()
@@ -122,7 +123,8 @@ class STEEnv(gym.Env):
         return self.encoder.encode(self.belief, (self.x, self.y)), {"scenario_id": scenario.scenario_id}
 
     def _sense(self) -> None:
-        z = read_sensor(self._scenario, self._k, self.task.sensor, self._noise_rng, self.x, self.y)
+        z = read_sensor(self._scenario, self._truth.constants(self.steps), self.task.sensor, self._noise_rng,
+                        self.x, self.y)
         self.pf.update((self.x, self.y), z)
 
     def _error(self) -> float:
