@@ -9,7 +9,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from .plan import Unit, _fail, _follow_shared, _plan_evaluation, plan
+from .plan import Unit, fail_unit, follow_shared, plan, plan_evaluation
 from .plan_text import format_plan
 from .rates import Rates, measure_rates
 from .report import report
@@ -58,10 +58,11 @@ def run_sweep(spec: Spec, backend="local", workers: int = 1, profile: str | None
     closes it).  Failing cells are in ``result.failures`` (their message says why); the others ran.
 
     Raises:
-        ValueError: bad arguments (workers < 1, an unknown backend or profile).
+        ValueError: bad arguments (workers < 1, an unknown backend or profile); ``SweepBusy``: the same
+            sweep is running (``sweep_lock``).
         evaluate.Interrupted, KeyboardInterrupt: Ctrl-C / SIGTERM (rerun to resume).
     """
-    from ..runner.backend_choice import BACKENDS, make_backend
+    from ..runner.backend_choice import BACKENDS
 
     if workers < 1:
         raise ValueError(f"--workers {workers} must be >= 1")
@@ -71,6 +72,49 @@ def run_sweep(spec: Spec, backend="local", workers: int = 1, profile: str | None
         get_profile(profile)  # an unknown profile is bad input, refused before anything
     if isinstance(backend, str) and backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}: choose one of {', '.join(BACKENDS)}")
+    if dry_run:  # reads only: no lock
+        return _plan_and_run(spec, backend, workers, profile, True, rerun_stale, progress, echo)
+    with sweep_lock(spec, profile):
+        return _plan_and_run(spec, backend, workers, profile, False, rerun_stale, progress, echo)
+
+
+def sweep_lock_path(spec: Spec, profile: str | None) -> Path:
+    """The lock of a sweep: ``OUT/.ste-bench-sweep-<key>.lock`` in the first cell's results root, the
+    key a hash of the cells (every field, their output roots resolved) and the profile override, so
+    the same sweep started twice (from one spec file or from two copies of it) meets the same lock."""
+    import hashlib
+    import json
+    from dataclasses import asdict
+
+    cells = [{**asdict(c), "out": str(Path(c.out).resolve()), "train_out": str(Path(c.train_out).resolve())}
+             for c in spec.cells]
+    key = hashlib.sha256(json.dumps([cells, profile], sort_keys=True, default=str).encode()).hexdigest()[:16]
+    root = Path(spec.cells[0].out) if spec.cells else Path(".")
+    return root / f".ste-bench-sweep-{key}.lock"
+
+
+def sweep_lock(spec: Spec, profile: str | None):
+    """Hold the sweep's lock (``sweep_lock_path``; the flock of results and training folders, dropped
+    by the kernel when the process ends): a second identical sweep is refused at once, in one line,
+    before it plans or changes anything.  Sweeps of different cells run side by side; a folder two of
+    them share is still written by one at a time (the folder's own lock fails the other's cell)."""
+    from ..runner.locks import exclusive
+
+    path = sweep_lock_path(spec, profile)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return exclusive(path, lambda: SweepBusy(
+        f"another ste-bench sweep of the cells of {spec.path} is running (it holds {path}); wait for it to "
+        "finish (nothing was changed)"))
+
+
+class SweepBusy(ValueError):
+    """The same sweep is already running (``sweep_lock``)."""
+
+
+def _plan_and_run(spec: Spec, backend, workers: int, profile: str | None, dry_run: bool, rerun_stale: bool,
+                  progress: bool, echo: Callable[[str], None]) -> SweepResult:
+    from ..runner.backend_choice import make_backend
+
     rates = measure_rates(spec)
     units = plan(spec, profile, rates)
     echo(format_plan(spec, units, rates, backend if isinstance(backend, str) else backend.name, workers))
@@ -82,7 +126,7 @@ def run_sweep(spec: Spec, backend="local", workers: int = 1, profile: str | None
             u.status = "failed"
             u.message = (f"stale: {u.train_detail if u.train_action == 'stale' else u.eval_detail}; rerun with "
                          "--rerun-stale to move it aside and redo it")
-    _follow_shared(units)
+    follow_shared(units)
     todo = [u for u in units if u.status == "planned"
             and (u.train_action in ("train", "resume", "stale") or u.eval_action in ("evaluate", "after training",
                                                                                         "stale"))]
@@ -117,13 +161,13 @@ def _run_trainings(todo: list[Unit], backend, result: SweepResult, bar) -> None:
     for i, _directory, err in backend.run_each(train_cell, calls):
         u = trains[i]
         if err is not None:
-            _fail(u, err)
+            fail_unit(u, err)
             u.message = f"training failed: {u.message}"
             bar.update()
             continue
         result.trained += 1
         u.train_action = "skip"
-    _follow_shared(todo)
+    follow_shared(todo)
 
 
 def _run_evaluations(todo: list[Unit], backend, workers: int, rates: Rates, result: SweepResult, bar) -> None:
@@ -135,7 +179,7 @@ def _run_evaluations(todo: list[Unit], backend, workers: int, rates: Rates, resu
         bar.set_postfix_str(u.name()[:40])
         try:
             if u.eval_action == "after training":
-                _plan_evaluation(u, rates)  # the checkpoint exists now: bind its sha256
+                plan_evaluation(u, rates)  # the checkpoint exists now: bind its sha256
             if u.eval_action == "stale":
                 moved = _move_aside(u.eval_dir)
                 print(f"sweep: moved the stale results {u.eval_dir} aside to {moved.name}", file=sys.stderr)
@@ -150,5 +194,5 @@ def _run_evaluations(todo: list[Unit], backend, workers: int, rates: Rates, resu
         except (KeyboardInterrupt, SystemExit):
             raise
         except Exception as err:  # noqa: BLE001 - one cell's failure never stops the others
-            _fail(u, err)
+            fail_unit(u, err)
         bar.update()

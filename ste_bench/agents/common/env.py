@@ -38,6 +38,7 @@ from ...belief.view import BeliefView
 from ...envs import EnvSpec
 from ...planner import STOP, Observation
 from ...runner.episode import make_filter, make_task, read_sensor
+from ...sim.mismatch import TruePlume
 from ...sim.scenario import Scenario, train_scenarios
 from .actions import ContinuousHeading, HeadingActions
 from .encoders import BeliefEncoder, GMMBeliefEncoder, make_encoder
@@ -49,7 +50,14 @@ from .rewards import (
     gmm_information_gain,
     information_term,
     step_reward,
+    step_terms,
 )
+
+
+def observation_space(dim: int) -> gym.spaces.Box:
+    """The observation space of a training env whose encoder makes ``dim`` values: float32 in [0, 1]^dim
+    (also what loading a checkpoint gives its model: ``SB3Planner.checkpoint_objects``)."""
+    return gym.spaces.Box(0.0, 1.0, shape=(dim,), dtype=np.float32)
 
 
 class STEEnv(gym.Env):
@@ -66,7 +74,10 @@ class STEEnv(gym.Env):
             update (module docstring); None (default): none.
 
     ``info`` of each step: ``reason`` ("converged", "max_steps", "stopped", "out_of_area" or ""), ``is_success``,
-    ``mi``, ``distance``, ``weight``, ``error_m`` (at the end), ``scenario_id``.
+    ``mi``, ``distance``, ``weight``, ``error_m`` (at the end), ``scenario_id``, and ``reward_terms``: the
+    step's reward split by piece (``information``, ``distance``, ``boundary``, ``goal``; scaled like the
+    reward, summing to it up to rounding), which ``ste-bench audit`` adds up.  An agent's reward wrapper
+    replaces or extends them with its own pieces.
     """
 
     metadata = {"render_modes": []}
@@ -84,7 +95,7 @@ class STEEnv(gym.Env):
         self.actions = actions or ContinuousHeading()
         self.action_space = self.actions.space()
         self.cessation = cessation
-        self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(self.encoder.dim,), dtype=np.float32)
+        self.observation_space = observation_space(self.encoder.dim)
         self._scenario: Scenario | None = None
 
     # ---- episode ------------------------------------------------------------------------------
@@ -103,7 +114,7 @@ class STEEnv(gym.Env):
         self.task = make_task(self.spec_env, scenario)
         self._noise_rng, filter_rng, _ = scenario.episode_rngs()
         self.pf = make_filter(self.task, filter_rng)
-        self._k = self.task.plume.constants()
+        self._truth = TruePlume(scenario, self.spec_env)  # the readings' plume (sim/mismatch.py)
         self.x, self.y = float(scenario.start_x), float(scenario.start_y)
         self.steps = 0
         self._sense()
@@ -112,7 +123,8 @@ class STEEnv(gym.Env):
         return self.encoder.encode(self.belief, (self.x, self.y)), {"scenario_id": scenario.scenario_id}
 
     def _sense(self) -> None:
-        z = read_sensor(self._scenario, self._k, self.task.sensor, self._noise_rng, self.x, self.y)
+        z = read_sensor(self._scenario, self._truth.constants(self.steps), self.task.sensor, self._noise_rng,
+                        self.x, self.y)
         self.pf.update((self.x, self.y), z)
 
     def _error(self) -> float:
@@ -137,12 +149,13 @@ class STEEnv(gym.Env):
         info = self._step_info()
         success = self._declare(info, "stopped")
         obs = self.encoder.encode(self.belief, (self.x, self.y))
+        info["reward_terms"] = {"goal": cfg.success_bonus * cfg.scale} if success else {}
         return obs, float(cfg.success_bonus if success else 0.0) * cfg.scale, True, False, info
 
     def _step_info(self) -> dict:
         """A step's ``info`` before anything happened (see the class docstring for the keys)."""
         return {"reason": "", "is_success": False, "mi": 0.0, "distance": 0.0, "weight": 1.0,
-                "refused_move": False, "scenario_id": self._scenario.scenario_id}
+                "refused_move": False, "scenario_id": self._scenario.scenario_id, "reward_terms": {}}
 
     def _declare(self, info: dict, reason: str) -> bool:
         """The episode ends declaring its estimate (a convergence or a stop): ``info`` gets ``reason``,
@@ -163,7 +176,8 @@ class STEEnv(gym.Env):
         info = self._step_info()
         inside = self.task.contains(nx, ny)
         if not inside and cfg.out_of_area_ends_episode:
-            info.update(reason="out_of_area", error_m=self._error())
+            info.update(reason="out_of_area", error_m=self._error(),
+                        reward_terms={"boundary": cfg.out_of_area_penalty * cfg.scale})
             obs = self.encoder.encode(self.belief, (self.x, self.y), last_heading=heading)
             return obs, cfg.out_of_area_penalty * cfg.scale, True, False, info
         # RewardConfig.information_kind: Eq. 16's expected MI now, or the realised GMM gain after the reading.
@@ -184,15 +198,16 @@ class STEEnv(gym.Env):
             weight = adaptive_weight(self.belief.normalised_trace, cfg.trace_floor)
             dist = distance_term((self.x, self.y), self.belief.estimate, self.task, cfg.distance_units)
             reward = step_reward(mi, dist, weight, cfg)
-            info.update(mi=mi, distance=dist, weight=weight)
+            info.update(mi=mi, distance=dist, weight=weight, reward_terms=step_terms(mi, dist, weight, cfg))
         else:
             reward = cfg.out_of_area_penalty
-            info.update(refused_move=True)
+            info.update(refused_move=True, reward_terms={"boundary": cfg.out_of_area_penalty * cfg.scale})
         terminated = truncated = False
         if self.belief.convergence_stat(self.task.convergence_metric) < self.task.convergence_threshold:
             terminated = True
             if self._declare(info, "converged"):
                 reward = cfg.success_bonus
+                info["reward_terms"] = {"goal": cfg.success_bonus * cfg.scale}
         elif self.steps >= self.task.max_steps:
             truncated = True
             info.update(reason="max_steps", error_m=self._error())
@@ -201,6 +216,7 @@ class STEEnv(gym.Env):
             terminated = True
             if self._declare(info, "stopped"):
                 reward = cfg.success_bonus
+                info["reward_terms"] = {"goal": cfg.success_bonus * cfg.scale}
         return obs, float(reward) * cfg.scale, terminated, truncated, info
 
 
