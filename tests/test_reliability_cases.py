@@ -282,7 +282,7 @@ def test_tables_names_every_skipped_folder_on_the_console(tables_copy, capsys):
     assert "skipped stop_1m/env1/entrotaxis: its manifest's stop rule is position_std_m < 0.1" in stdout
     assert "skipped env1/infotaxis__h16: its name promises {'n_headings': 16}" in stdout
     assert f"skipped env1/{moved.name}: it was moved aside by `ste-bench sweep --rerun-stale`" in stdout
-    assert "(3 skipped," in stdout
+    assert "(5 skipped," in stdout  # and the two robustness folders of the fixture
 
 
 def test_refilling_the_same_tables_changes_no_file(tables_copy, capsys):
@@ -392,7 +392,8 @@ def test_the_committed_specs_pass_the_checks():
 
     root = HERE.parent / "paper_tables" / "specs"
     counts = {p.name: len(load_spec(p).cells) for p in sorted(root.glob("*.toml"))}
-    assert set(counts) == {"cig_rl_study.toml", "paper.toml", "smoke.toml"} and min(counts.values()) > 0
+    assert set(counts) == {"cig_rl_study.toml", "paper.toml", "robustness.toml", "smoke.toml"}
+    assert min(counts.values()) > 0
 
 
 # ----------------------------------------------------------------------------- item 7: summary and reruns
