@@ -464,7 +464,7 @@ def build_parser() -> argparse.ArgumentParser:
     fg.add_argument("--results", default="results", help="results root (default: ./results)")
     fg.add_argument("--out", default="paper_tables/figures", help="output folder (default: paper_tables/figures)")
     fg.add_argument("--only", action="append", default=None, metavar="NAME",
-                    help="make only this figure, repeatable (fig1b, fig4, fig5, fig6, fig7)")
+                    help="make only this figure, repeatable (fig1b, fig4, fig5, fig6, fig7, robustness)")
     fg.set_defaults(func=_cmd_figures)
 
     au = sub.add_parser("audit", help="drive reference behaviours through a learned planner's training env and "

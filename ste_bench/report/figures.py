@@ -10,6 +10,8 @@ fig7       CIG-RL's auxiliary reward during training, env1 and env2 (Fig. 7)
 fig1b      trajectories of Infotaxis, MVG-RDDPG and CIG-RL on real_a (Fig. 1b): frozen scenario
            ``FIG1B_SCENARIO``; a learned planner is drawn when a checkpoint exists at
            ``results/train/real_a/<agent>/<profile>-seed0``, else its panel says what is missing
+robustness SR against the model-mismatch level, one line per planner, a panel per env (not in the
+           paper): the cells of the robustness table (``robustness_table``), read from ``results/``
 =========  =====================================================================================
 
 Every figure is deterministic: the maps use a fixed noise seed, the episodes are frozen-set scenarios
@@ -209,6 +211,58 @@ def fig7_auxiliary_reward(results: Path, out_dir: Path) -> Figure:
     return Figure("fig7", tuple(paths), caption)
 
 
+def fig_robustness(results: Path, out_dir: Path) -> Figure:
+    from ..sim.mismatch import LEVELS
+    from .results_catalog import scan
+    from .robustness_table import level_folders, robustness_leaves
+    from .row_stats import RowStats
+
+    envs = ("env1", "env2")
+    cat = scan(results, envs)
+    order = ["infotaxis", "entrotaxis", "pc_dqn", "mvg_rddpg", "agdc", "aid_rl", "gmm_ig_rl", "cig_rl",
+             "random_heading", "head_to_estimate"]
+    leaves = robustness_leaves(cat, envs, order)
+    levels = list(LEVELS)
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(envs), figsize=(10.0, 4.2), sharey=True, squeeze=False)
+    cmap = plt.get_cmap("tab20")
+    for ax, env in zip(axes[0], envs, strict=True):
+        for i, leaf in enumerate(leaves):
+            found, _ = level_folders(cat, env, leaf)
+            xs = [j for j, lv in enumerate(levels) if lv in found]
+            if not xs:
+                continue
+            # none -> mild -> strong are ordered (a line); the meander is another kind of error (a point).
+            for part, style in (([j for j in xs if levels[j] != "meander"], "-"),
+                                ([j for j in xs if levels[j] == "meander"], "none")):
+                if not part:
+                    continue
+                est = [RowStats((found[levels[j]],)).sr for j in part]
+                y = [100 * e.value for e in est]
+                err = [[100 * (e.value - e.lo) for e in est], [100 * (e.hi - e.value) for e in est]]
+                ax.errorbar(part, y, yerr=err, marker="o", ms=4, capsize=2, lw=1.2, ls=style, color=cmap(i % 20),
+                            label=leaf if style == "-" else None)
+        ax.set_xticks(range(len(levels)), levels)
+        ax.set_title(env)
+        ax.set_xlabel("model mismatch level")
+        ax.set_ylim(-2, 102)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("SR (%), 95 % Wilson interval")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    if not handles:
+        handles, labels = axes[0][-1].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="center right", frameon=False, fontsize=7.5)
+    fig.tight_layout(rect=(0, 0, 0.8, 1))
+    caption = ("Success rate against the model-mismatch level (none, mild, strong, meander; "
+               "`ste_bench/sim/mismatch.py`), one line per results folder, on the frozen scenarios of the "
+               "robustness table (`paper_tables/robustness.md`, which states each level's errors); not in the "
+               "paper.  " + (f"Drawn: {', '.join(leaves)}." if leaves else
+                             "No results under a mismatch level yet (`ste-bench sweep --spec "
+                             "paper_tables/specs/robustness.toml`)."))
+    return Figure("robustness", tuple(save_both(fig, out_dir / "robustness_sr")), caption)
+
+
 def _runs_summary(runs: list[tc.TrainingRun]) -> str:
     if not runs:
         return "No training logs were found (train with `ste-bench train`)."
@@ -331,6 +385,7 @@ FIGURES: dict[str, Callable[[Path, Path], Figure]] = {
     "fig5": fig5_training_success,
     "fig6": fig6_cig_rl_episode,
     "fig7": fig7_auxiliary_reward,
+    "robustness": fig_robustness,
 }
 INDEX_NAME = "README.md"
 

@@ -13,7 +13,8 @@ manifest agrees with where it lies:
 * the stop rule in ``manifest.json["config"]["env"]["spec"]`` is the one the root stands for (the
   env preset's rule under ``results/<env>/``, ``position_std_m < 1.0`` under ``results/stop_1m/``),
   read from the manifest rather than trusted from the folder name;
-* so is the model mismatch (``sim.mismatch.level_of``): none outside ``robustness/``, the level the
+* so is the model mismatch (``sim.mismatch.model_fields``): the env preset's own outside
+  ``robustness/`` (none for env1 and env2; the calibrated one of real_a and real_b), the level the
   folder lies under inside it;
 * ``episodes.csv`` reads cleanly (no truncated final row, from a run still writing or killed: rerun
   the evaluation or ``--repair`` it; no binary or foreign file, no duplicate scenario id, no row of
@@ -36,7 +37,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..runner.records import CSV_NAME, MANIFEST_NAME, ResultsError, load_results, read_manifest
-from ..sim.mismatch import LEVELS, level_of
+from ..sim.mismatch import LEVELS, level_of, model_fields
 
 #: Where each stop rule's folders live under the results root, and the rule itself (None: the env
 #: preset's own rule).
@@ -90,6 +91,20 @@ def _preset_rule(env: str) -> tuple[str, float] | None:
     except (ValueError, OSError):
         return None
     return spec.convergence_metric, float(spec.convergence_threshold)
+
+
+def _preset_model(env: str) -> dict:
+    """The model-mismatch fields of the env preset (``sim.mismatch.model_fields``)."""
+    from ..envs import load_env
+
+    return model_fields(load_env(env).to_dict())
+
+
+def _model_text(fields: dict) -> str:
+    from ..envs import MODEL_FIELDS
+
+    set_ = {k: v for k, v in fields.items() if MODEL_FIELDS[k] != v}
+    return "none" if not set_ else ", ".join(f"{k} = {v}" for k, v in sorted(set_.items()))
 
 
 @dataclass(frozen=True)
@@ -146,11 +161,18 @@ def describe(path: Path, rel: str, env: str, rule: str) -> tuple[Folder | None, 
     if (metric, threshold) != want_rule:
         return None, Skip(rel, f"its manifest's stop rule is {metric} < {threshold:g}, but folders "
                                f"here must use {want_rule[0]} < {want_rule[1]:g}")
-    level = level_of(spec)
-    if level != want["model"]:
-        what = "no model mismatch" if want["model"] == "none" else f"the mismatch level {want['model']!r}"
+    if want["model"] == "none":  # the env preset's own model (the paper's: none, for env1 and env2)
+        preset = _preset_model(env)
+        if model_fields(spec) != preset:
+            level = level_of(spec)
+            have = "none" if level == "none" else (f"the level {level!r}" if level else "not the preset's")
+            return None, Skip(rel, f"its manifest's model mismatch is {have}, but folders here must have the env "
+                                   f"preset's own model ({_model_text(preset)}; `ste_bench/sim/mismatch.py`)")
+    elif level_of(spec) != want["model"]:
+        level = level_of(spec)
         return None, Skip(rel, f"its manifest's model mismatch is {level or 'not one of the levels'!s}, but "
-                               f"folders here must have {what} (`ste_bench/sim/mismatch.py`)")
+                               f"folders here must have the mismatch level {want['model']!r} "
+                               "(`ste_bench/sim/mismatch.py`)")
     try:
         df = load_results(path, config)
     except ResultsError as err:

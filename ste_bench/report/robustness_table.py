@@ -38,26 +38,39 @@ def _order_key(leaf: str, order: list[str]) -> tuple:
     return (order.index(head) if head in order else len(order), leaf)
 
 
+def robustness_leaves(cat: Catalog, envs: tuple[str, ...], planner_order: list[str]) -> list[str]:
+    """The folder names with results at some mismatch level on some env, in the planners' order."""
+    return sorted({f.leaf for env in envs for level in list(LEVELS)[1:] for f in cat.in_env(LEVEL_RULES[level], env)},
+                  key=lambda s: _order_key(s, planner_order))
+
+
+def level_folders(cat: Catalog, env: str, leaf: str) -> tuple[dict[str, Folder], Folder | None]:
+    """(level -> folder, the folder without mismatch it was restricted from): the "none" entry is that
+    folder restricted to the scenario ids of the level folders (absent when there is none)."""
+    found = {lv: f for lv in list(LEVELS)[1:] if (f := cat.get(LEVEL_RULES[lv], env, leaf)) is not None}
+    base = cat.get("default", env, leaf)
+    if base is not None and found:
+        ids = np.unique(np.concatenate([f.df["scenario_id"].to_numpy() for f in found.values()]))
+        found = {"none": _subset(base, ids), **found}
+    return found, base
+
+
 def build(cat: Catalog, stats: StatsCache, envs: tuple[str, ...], planner_order: list[str],
           titles: dict[str, str]) -> tuple[Table, dict[str, Folder]]:
     """The table and the folders its cells rest on (its provenance)."""
     levels = list(LEVELS)
     used: dict[str, Folder] = {}
-    leaves = sorted({f.leaf for env in envs for level in levels[1:] for f in cat.in_env(LEVEL_RULES[level], env)},
-                    key=lambda s: _order_key(s, planner_order))
+    leaves = robustness_leaves(cat, envs, planner_order)
     sec = Section(None)
     n_marked = n_tested = 0
     no_none = []
     for leaf in leaves:
         cells = []
         for env in envs:
-            found = {lv: cat.get(LEVEL_RULES[lv], env, leaf) for lv in levels[1:]}
-            ids = [f.df["scenario_id"].to_numpy() for f in found.values() if f is not None]
-            base = cat.get("default", env, leaf)
-            if base is not None and ids:
+            found, base = level_folders(cat, env, leaf)
+            if base is not None and "none" in found:
                 used[base.rel] = base
-                found["none"] = _subset(base, np.unique(np.concatenate(ids)))
-            elif ids:
+            elif found:
                 no_none.append(f"`{env}/{leaf}`")
             row_cells = {}
             for metric in ("sr", "mtd"):

@@ -166,3 +166,20 @@ def describe(env: EnvSpec) -> str:
         parts.append(f"true wind meanders {env.meander_std_deg:g} deg around its mean "
                      f"(correlation {env.meander_corr_steps:g} steps)")
     return "; ".join(parts) if parts else "none"
+
+
+#: The pattern of the real-world twins' mismatch (``scaled_pattern``): the "strong" parameter errors and
+#: the meander together, as a real robot meets both.  ``ste_bench/envs/real_a.toml`` holds it at the
+#: scale chosen by ``scripts/calibrate_real_mismatch.sh`` (docs/model_mismatch.md, section 3).
+REAL_PATTERN: dict[str, float] = {"mismatch_D": 0.5, "mismatch_tau": 0.5, "mismatch_V": 0.5, "mismatch_chi_deg": 30.0,
+                                  "meander_std_deg": 20.0}
+
+
+def scaled_pattern(scale: float) -> dict[str, object]:
+    """``REAL_PATTERN`` times ``scale`` (errors drawn per scenario), as env fields; ``scale`` in [0, 2)
+    keeps every drawn D and tau positive."""
+    if not 0.0 <= scale < 2.0:
+        raise ValueError(f"scale {scale} must lie in [0, 2): at 2 a drawn D or tau error could reach -100 %")
+    out: dict[str, object] = {k: round(v * scale, 10) for k, v in REAL_PATTERN.items()}
+    out["mismatch_draw"] = "uniform"
+    return out
