@@ -138,7 +138,7 @@ def test_missing_results_root_gives_all_missing_tables(tmp_path):
 
 
 _ALLOWED_CMDS = {"begin", "end", "centering", "caption", "label", "footnotesize", "scriptsize", "toprule",
-                 "midrule", "bottomrule", "cmidrule", "multirow", "multicolumn", "textsuperscript", "dag",
+                 "midrule", "bottomrule", "cmidrule", "multirow", "multicolumn", "textsuperscript", "dag", "ddag",
                  "texttt", "textit", "textbf", "quad", "par", "smallskip", "parbox", "textwidth", "eta", "sigma",
                  "pm", "times", "le", "ge", "cdot", "textbackslash", "textasciitilde", "textasciicircum", "usepackage"}
 

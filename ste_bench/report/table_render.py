@@ -23,6 +23,9 @@ from .metrics import Estimate
 
 MISSING = "—"
 DAGGER = "†"
+DOUBLE_DAGGER = "‡"
+#: LaTeX for each mark a cell may carry.
+_TEX_MARKS = {DAGGER: r"\dag", DOUBLE_DAGGER: r"\ddag"}
 
 
 @dataclass(frozen=True)
@@ -30,7 +33,7 @@ class Ours:
     est: Estimate | None
     scale: float = 1.0
     digits: int = 1
-    mark: str = ""        # DAGGER when significant against the reference, "" otherwise
+    mark: str = ""        # DAGGER when significant against the reference, DOUBLE_DAGGER a prediction; or ""
     tag: str = ""         # e.g. "short, 2 seeds" for a learned planner
     count: str = "n"      # what n counts ("n" episodes; "succ." for MTD/SN)
 
@@ -155,7 +158,7 @@ _TEX_SPECIAL = {
     "\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
     "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
     "<": r"$<$", ">": r"$>$",
-    "†": r"\dag{}", "—": "---", "–": "--", "η": r"$\eta$", "σ": r"$\sigma$", "±": r"$\pm$",
+    "†": r"\dag{}", "‡": r"\ddag{}", "—": "---", "–": "--", "η": r"$\eta$", "σ": r"$\sigma$", "±": r"$\pm$",
     "×": r"$\times$", "≤": r"$\le$", "≥": r"$\ge$", "·": r"$\cdot$", "−": "-", "“": "``", "”": "''",
     "’": "'", "↳": "",
 }
@@ -194,7 +197,7 @@ def tex_cell(c) -> str:
     if parts is None:
         return "---"
     value, detail = parts
-    mark = r"\textsuperscript{\dag}" if c.mark else ""
+    mark = r"\textsuperscript{" + "".join(_TEX_MARKS[m] for m in c.mark) + "}" if c.mark else ""
     return (r"\begin{tabular}[t]{@{}c@{}}" + _tex_escape(value) + mark + r"\\"
             + r"{\scriptsize " + _tex_escape(detail) + r"}\end{tabular}")
 

@@ -45,7 +45,19 @@ from . import robustness_table
 from .metrics import Estimate
 from .results_catalog import RULES, Catalog, Folder, scan
 from .row_stats import StatsCache
-from .table_render import DAGGER, MISSING, Ours, Paper, Row, Section, Table, Text, render_md, render_tex
+from .table_render import (
+    DAGGER,
+    DOUBLE_DAGGER,
+    MISSING,
+    Ours,
+    Paper,
+    Row,
+    Section,
+    Table,
+    Text,
+    render_md,
+    render_tex,
+)
 
 #: Table III's planners in the paper's order, with the paper's names.
 PAPER_PLANNERS = (("infotaxis", "Infotaxis"), ("entrotaxis", "Entrotaxis"), ("pc_dqn", "PC-DQN"),
@@ -454,6 +466,7 @@ class Builder:
                       for env in envs}
             extra.rows += self.group_rows(b, rule, f"`{leaf}`", groups, envs, metrics, {}, tests)
         sections = [main] + ([extra] if extra.rows else [])
+        predicted = self._mark_predictions(sections, envs, metrics, fitted=main.rows[0])
         notes = self._cell_notes(rule, envs, "Table VI", tests, sections)
         notes += [
             "Our `real_a` / `real_b` are simulated twins of the paper's 8 m x 8 m gym layouts (start (0, 0), 0.5 m "
@@ -463,6 +476,11 @@ class Builder:
             "SN: the paper's \"step number\", the steps a search took (the paper does not say whether failed "
             "trials count); ours is the mean number of steps over the successful episodes (n counts them), "
             "i.e. MTD / 0.5 m.",
+            *([f"{DOUBLE_DAGGER}: a prediction.  Our twins carry a model mismatch (the filter's plume is wrong, and "
+               "the wind meanders: `ste_bench/envs/real_a.toml`, `docs/model_mismatch.md`) whose one scale was "
+               "chosen on validation scenarios so that Infotaxis's SR on real_a matches the paper's 70 %; that "
+               "cell (Infotaxis, Env A) is therefore fitted, not predicted, and every other SR cell, real_b's "
+               "Infotaxis included, is a prediction of the calibrated twin."] if predicted else []),
             "CT: mean decision time per step in ms (every decision weighs the same; bootstrap over episodes).  "
             "The paper's CT is on an NVIDIA Jetson Xavier NX; ours is one single-threaded worker process on the "
             "CPU that ran the evaluation (`versions.platform` in each manifest), so only ratios between our "
@@ -472,6 +490,29 @@ class Builder:
                         "SR (%), SN (steps) and CT (ms) per layout.", self._groups(envs, metrics, True),
                         sections, notes, self._paired_md(tests))
         return b
+
+    @staticmethod
+    def _mark_predictions(sections: list[Section], envs: tuple[str, ...], metrics: tuple[_Metric, ...],
+                          fitted: Row) -> bool:
+        """Mark ``DOUBLE_DAGGER`` on every SR cell of an env with a model mismatch (its preset's own) except
+        the fitted one (the first row's first env: Infotaxis on real_a, the cell the scale was chosen on).
+        Each env's block is (ours, paper) per metric.  True when any cell was marked."""
+        from ..envs import load_env
+
+        width = 2 * len(metrics)
+        marked = False
+        for i, env in enumerate(envs):
+            if not load_env(env).has_mismatch:
+                continue
+            for sec in sections:
+                for row in sec.rows:
+                    k = i * width + list(metrics).index(SR) * 2
+                    c = row.cells[k]
+                    if not isinstance(c, Ours) or c.est is None or (row is fitted and i == 0):
+                        continue
+                    row.cells[k] = Ours(c.est, c.scale, c.digits, c.mark + DOUBLE_DAGGER, c.tag, c.count)
+                    marked = True
+        return marked
 
     # ------------------------------------------------------------------ stop rule
 
