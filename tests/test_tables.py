@@ -133,7 +133,7 @@ def test_missing_and_undefined_cells():
 
 def test_missing_results_root_gives_all_missing_tables(tmp_path):
     out = T.build(tmp_path / "nothing", T.load_paper(PAPER))
-    assert "| Infotaxis | — | 87.6 | — | 155.6 | — | 83.0 | — | 169.0 |" in out["table3.md"]
+    assert "| Infotaxis | — | 87.6 | — | — | 155.6 | — | 83.0 | — | — | 169.0 |" in out["table3.md"]
     assert "(none yet)" in out["table3.md"]
 
 

@@ -21,6 +21,13 @@ from . import metrics as M
 from .results_catalog import Folder
 
 
+def _success_radius(env: str) -> float:
+    """The success radius (m) of the env preset ``env``."""
+    from ..envs import load_env
+
+    return load_env(env).success_radius
+
+
 class RowStats:
     """SR, MTD (m), SN (steps) and CT (s per decision) of one folder or of seeds pooled."""
 
@@ -41,6 +48,17 @@ class RowStats:
         if not self.pooled:
             return M.success_rate(self._cols("success")[0])
         return M.pooled_success_rate(self._cols("success"))
+
+    @cached_property
+    def sr_end(self) -> M.Estimate:
+        """"SR at end": the share of episodes whose final estimate lies within the env's success radius,
+        declared or not (an episode that ran out of steps or left the area counts when its estimate is
+        close), so a planner that finds the source but never brings the filter to the stop rule shows."""
+        radius = _success_radius(self.folders[0].env)
+        near = [f.df["error_m"].to_numpy() <= radius for f in self.folders]
+        if not self.pooled:
+            return M.success_rate(near[0])
+        return M.pooled_success_rate(near)
 
     def _over_successes(self, column: str) -> M.Estimate:
         if not self.pooled:

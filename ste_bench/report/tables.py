@@ -108,12 +108,14 @@ class _Metric:
     title: str
     scale: float
     digits: int
-    paper_key: str
+    paper_key: str | None   # None: the paper has no such column (no paper cell beside ours)
 
 
 SR = _Metric("sr", "SR (%)", 100.0, 1, "sr")
 MTD = _Metric("mtd", "MTD (m)", 1.0, 1, "mtd")
 SN = _Metric("sn", "SN", 1.0, 1, "sn")
+#: Table III's second reading of SR: the final estimate within the success radius, declared or not.
+SR_END = _Metric("sr_end", "SR at end (%)", 100.0, 1, None)
 CT = _Metric("ct", "CT (ms)", 1e3, 2, "ct_ms")
 
 
@@ -222,7 +224,7 @@ class Builder:
         for env in envs:
             for m in metrics:
                 cells.append(self._ours(b, rule, groups.get(env, ()), m, m is metrics[0], tests))
-                if paper is not None:
+                if paper is not None and m.paper_key is not None:
                     p = (paper.get(env) or {}).get(m.paper_key)
                     cells.append(Paper(p))
         rows = [Row(label, cells)]
@@ -238,7 +240,7 @@ class Builder:
                 for env in envs:
                     for m in metrics:
                         sub_cells.append(self._ours(b, rule, sub.get(env, ()), m, False, tests))
-                        if paper is not None:
+                        if paper is not None and m.paper_key is not None:
                             sub_cells.append(Paper(None))
                 rows.append(Row(sl, sub_cells, sub=True))
         return rows
@@ -324,7 +326,7 @@ class Builder:
     # ------------------------------------------------------------------ Table III
 
     def table3(self) -> _Built:
-        rule, envs, metrics = "default", SIM_ENVS, (SR, MTD)
+        rule, envs, metrics = "default", SIM_ENVS, (SR, SR_END, MTD)
         b = _Built(None)
         tests: list = []
         paper3 = self.paper.get("table3", {})
@@ -378,6 +380,10 @@ class Builder:
             "Ours: 1,000 frozen evaluation scenarios per env, success = converged (position std < 0.1 m) with "
             "the estimate within 1 m (`docs/conventions.md`).  The paper trains every DRL planner for 80,000 "
             "episodes; our `short` profile is about 1 % of that, so a `short` row says what that budget buys.",
+            "SR at end (not in the paper): the share of episodes whose final estimate lies within 1 m of the "
+            "source, whether or not the filter converged (an episode that hit the step limit or left the area "
+            "counts when its estimate is close; Wilson interval; seeds pooled as for SR).  A row far above its "
+            "SR finds the source but does not bring the filter to the stop rule.",
             "Explanatory rows: the reference floors bound what a planner that ignores information gets; the "
             "heading rows show how much a finer action set (CIG-RL and MVG-RDDPG choose any heading) is worth "
             f"to the information planners; the reading-grid rows use the {LEGACY_GRID} instead of ours, which "
@@ -393,7 +399,7 @@ class Builder:
         cols = []
         for m in metrics:
             cols.append(m.title)
-            if with_paper:
+            if with_paper and m.paper_key is not None:
                 cols.append(f"{m.title.split(' ')[0]}, paper")
         return [(ENV_TITLES.get(env, env), list(cols)) for env in envs]
 
