@@ -93,8 +93,9 @@ def test_custom_toml_file(tmp_path):
 
 
 #: The committed results (results/**/manifest.json) are bound to these: a change here orphans them.
+#: real_a and real_b: version 2, with the calibrated model mismatch.
 COMMITTED_FINGERPRINTS = {"env1": "bd0e446289a8a990", "env2": "57ae34db68c5d5d2",
-                          "real_a": "9078cc1130602e23", "real_b": "357b3dda1b535d74"}
+                          "real_a": "f1cf5300f007ec24", "real_b": "a454584bd6075475"}
 
 
 def test_preset_fingerprints_are_the_committed_ones():
