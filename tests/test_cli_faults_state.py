@@ -5,6 +5,7 @@ Each asserts the one stderr line (naming the file or field) and that nothing is 
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -157,8 +158,8 @@ def _named_children(pid: int, name: str) -> list[int]:
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads the process table from /proc")
 def test_a_ray_node_killed_mid_run_ends_in_our_line_and_a_failed_run_record(tmp_path):
-    """The local Ray's node (its raylet) killed while chunks run: the run ends with ste-bench's line
-    last (Ray prints its own log lines before it), the rows so far kept and the run record "failed",
+    """The local Ray's node (its raylet) killed while chunks run: the run ends with ste-bench's one line
+    (Ray's own log lines around it), the rows so far kept and the run record "failed",
     never "running".  (A node of a multi-machine cluster is not tested here: no cluster on one machine.)"""
     args = ["run", "--agent", T + "SlowCircler", "--config", "sleep_s=0.005", "--episodes", "400", "--workers", "2",
             "--backend", "ray", "--out", "R", *FAST]
@@ -175,8 +176,11 @@ def test_a_ray_node_killed_mid_run_ends_in_our_line_and_a_failed_run_record(tmp_
     assert raylets and proc.poll() is None, "no running local Ray to kill; the test proves nothing"
     os.kill(raylets[0], signal.SIGKILL)
     out, err = proc.communicate(timeout=180)
-    lines = err.strip().splitlines()
+    # Ray's C++ core worker may still log a line (e.g. "Attempting to recover 1 lost objects") after
+    # ray.shutdown() returned and ours was printed, so ours is the last line that is not Ray's own log.
+    ours = [x for x in err.strip().splitlines() if not re.match(r"^\[?\d{4}-\d\d-\d\d |^\(raylet", x)]
     assert proc.returncode == 1 and "Traceback" not in err, err
-    assert lines[-1].startswith("ste-bench: error: Ray lost the task's worker or node"), err
+    assert ours[-1].startswith("ste-bench: error: Ray lost the task's worker or node"), err
+    assert sum(x.startswith("ste-bench: error:") for x in ours) == 1, err
     assert [r["status"] for r in records.read_manifest(d)["runs"]] == ["failed"]
     assert records.load_results(d)["scenario_id"].tolist() == list(range(len(records.load_results(d))))

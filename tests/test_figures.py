@@ -125,20 +125,21 @@ def test_reading_map_is_the_plume_plus_the_sensor_noise():
 
 @pytest.mark.slow
 def test_every_figure_and_the_index(tiny_results, tmp_path, monkeypatch):
-    """All five figures from a results folder with no checkpoint: the episode figures say what is missing."""
+    """All six figures from a results folder with no checkpoint: the episode figures say what is missing."""
     monkeypatch.setattr(F, "FIG1B_PLANNERS", FAST_FIG1B)
     out = tmp_path / "figs"
     lines = F.make_figures(tiny_results, out)
     names = sorted(p.name for p in out.iterdir())
     for stem in ("fig1b_real_a_trajectories", "fig4_reading_maps", "fig5_training_success",
-                 "fig6_cig_rl_episode_env2", "fig7_auxiliary_reward"):
+                 "fig6_cig_rl_episode_env2", "fig7_auxiliary_reward", "robustness_sr"):
         assert f"{stem}.png" in names and f"{stem}.pdf" in names and _is_png(out / f"{stem}.png")
         assert (out / f"{stem}.png").stat().st_size < 400_000
     index = " ".join((out / F.INDEX_NAME).read_text().split())
     assert "Not-a-planner: not implemented" in index
     assert "CIG-RL: no checkpoint at results/train/real_a/cig_rl/" in index
     assert "MISSING: no checkpoint" in index  # fig6 without the env2 checkpoint
-    assert "Head-to-estimate:" in index and len(lines) == 5
+    assert "Head-to-estimate:" in index and len(lines) == 6
+    assert "No results under a mismatch level yet" in index
 
 
 @pytest.mark.slow
@@ -221,3 +222,11 @@ def test_figures_command_bad_input_is_one_line(tmp_path, capsys):
     assert main(["figures", "--results", str(tmp_path), "--only", "fig9"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "unknown figure 'fig9'" in err[0]
+
+
+def test_the_robustness_figure_draws_each_folder_with_mismatch_rows(tmp_path):
+    """On the tables' fixture: a line for each folder with results at a mismatch level, named in the caption."""
+    fixture = Path(__file__).resolve().parent / "fixtures" / "tables_results"
+    fig = F.fig_robustness(fixture, tmp_path)
+    assert _is_png(tmp_path / "robustness_sr.png") and (tmp_path / "robustness_sr.pdf").is_file()
+    assert "Drawn: infotaxis, random_heading." in fig.caption  # entrotaxis's folder is another level's

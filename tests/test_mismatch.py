@@ -168,3 +168,21 @@ def test_mismatch_rows_do_not_depend_on_the_worker_count(tmp_path):
     assert rows_without_timings(folders[0]).equals(rows_without_timings(folders[1]))
     spec = json.loads((folders[0] / "manifest.json").read_text())["config"]["env"]["spec"]
     assert spec["mismatch_D"] == 0.5 and spec["meander_std_deg"] == 25.0  # recorded in the manifest
+
+
+def test_the_real_twins_carry_the_calibrated_scale():
+    """real_a / real_b hold REAL_PATTERN at the scale whose committed validation SR (Infotaxis, real_a,
+    seed 7) is nearest the paper's 70 % (docs/model_mismatch.md, section 3)."""
+    import pandas as pd
+
+    root = ROOT / "results" / "calibration" / "real_mismatch" / "real_a"
+    folders = sorted(root.glob("infotaxis__scale_*"))
+    assert len(folders) >= 5
+    sr = {float(f.name.split("_")[-1]): pd.read_csv(f / "episodes.csv")["success"].mean() for f in folders}
+    best = min(sr, key=lambda s: abs(sr[s] - 0.70))
+    for name in ("real_a", "real_b"):
+        env = load_env(name)
+        assert env.version == 2
+        assert env == env.replace(**M.scaled_pattern(best)), name
+    with pytest.raises(ValueError, match=r"scale 2.0 must lie in \[0, 2\)"):
+        M.scaled_pattern(2.0)
