@@ -5,7 +5,6 @@ Each asserts the one stderr line (naming the file or field) and that nothing is 
 from __future__ import annotations
 
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -158,9 +157,13 @@ def _named_children(pid: int, name: str) -> list[int]:
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads the process table from /proc")
 def test_a_ray_node_killed_mid_run_ends_in_our_line_and_a_failed_run_record(tmp_path):
-    """The local Ray's node (its raylet) killed while chunks run: the run ends with ste-bench's one line
-    (Ray's own log lines around it), the rows so far kept and the run record "failed",
-    never "running".  (A node of a multi-machine cluster is not tested here: no cluster on one machine.)"""
+    """The local Ray's node (its raylet) killed while chunks run.  Two endings, both measured here:
+    Ray raises in the driver (LocalRayletDiedError), and the run ends with ste-bench's one line and the
+    run record "failed"; or Ray's core worker ends the driver process itself (exit code 1, only Ray's
+    own lines, "Failed to push error to driver"), before Python can say anything, and the record stays
+    "running" until the folder is next opened, which stamps it "interrupted".  Either way the rows so
+    far are kept and no traceback is printed.  (A node of a multi-machine cluster is not tested here:
+    no cluster on one machine.)"""
     args = ["run", "--agent", T + "SlowCircler", "--config", "sleep_s=0.005", "--episodes", "400", "--workers", "2",
             "--backend", "ray", "--out", "R", *FAST]
     env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}  # a private local Ray
@@ -176,11 +179,21 @@ def test_a_ray_node_killed_mid_run_ends_in_our_line_and_a_failed_run_record(tmp_
     assert raylets and proc.poll() is None, "no running local Ray to kill; the test proves nothing"
     os.kill(raylets[0], signal.SIGKILL)
     out, err = proc.communicate(timeout=180)
-    # Ray's C++ core worker may still log a line (e.g. "Attempting to recover 1 lost objects") after
-    # ray.shutdown() returned and ours was printed, so ours is the last line that is not Ray's own log.
-    ours = [x for x in err.strip().splitlines() if not re.match(r"^\[?\d{4}-\d\d-\d\d |^\(raylet", x)]
     assert proc.returncode == 1 and "Traceback" not in err, err
-    assert ours[-1].startswith("ste-bench: error: Ray lost the task's worker or node"), err
-    assert sum(x.startswith("ste-bench: error:") for x in ours) == 1, err
-    assert [r["status"] for r in records.read_manifest(d)["runs"]] == ["failed"]
+    statuses = [r["status"] for r in records.read_manifest(d)["runs"]]
+    if "ste-bench:" in err:
+        # Ray's C++ core worker logs from its own threads, before ours and sometimes after or inside it,
+        # so the check is that our one error is there, once.
+        assert err.count("ste-bench: error: Ray lost the task's worker or node") == 1, err
+        assert err.count("ste-bench:") == 1, err
+        assert statuses == ["failed"]
+    else:
+        assert statuses == ["running"], err
+        n = len(records.load_results(d))
+        again = subprocess.run([sys.executable, "-m", "ste_bench.cli", *args[:5], "--episodes", "1", "--workers", "1",
+                                "--out", "R", *FAST], cwd=tmp_path, env={**env, "PYTHONPATH": str(ROOT)},
+                               capture_output=True, text=True)
+        assert again.returncode == 0, again.stderr
+        assert [r["status"] for r in records.read_manifest(d)["runs"]] == ["interrupted", "complete"]
+        assert len(records.load_results(d)) == n
     assert records.load_results(d)["scenario_id"].tolist() == list(range(len(records.load_results(d))))
