@@ -8,8 +8,10 @@ policy's features; a DQN policy; random (epsilon-greedy) exploration; >99.6 % su
 own settings.  The action count, the exact features, the reward and the hyperparameters are NOT
 public.  What we chose, and why:
 
-* **Learner**: stable-baselines3's DQN (double-network, hard target update, Huber loss, epsilon-greedy;
-  ``common/dqn.py``, the setting of all four DQN baselines).
+* **Learner**: stable-baselines3's DQN (an online and a target network with a hard target update, Huber
+  loss, epsilon-greedy; ``common/dqn.py``, the setting of all four DQN baselines).  Its target is the
+  plain max over the target network, not Double DQN's (the online network choosing the action); PC-DQN's
+  paper says "DQN" and gives no more, so plain DQN it is.
   Network FC 256 -> 64, the CIG-RL Table II size, so the learned baselines differ in method rather
   than in capacity.  Not public, SB3's defaults kept: lr 1e-4, one gradient step every 4 env steps,
   Huber loss, gradient clip 10, epsilon from 1.0 to 0.05 over the first 10 % of the training steps.
