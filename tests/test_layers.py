@@ -20,7 +20,7 @@ import pytest
 
 import ste_bench
 
-from .test_imports import find_cycle
+from .test_imports import _is_type_checking, _modules, find_cycle
 
 ROOT = Path(ste_bench.__file__).resolve().parent
 PACKAGE = "ste_bench"
@@ -44,21 +44,6 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("__main__",),
 )
 FORBIDDEN_JIT = {"njit", "jit", "vectorize", "guvectorize", "cfunc", "stencil"}
-
-
-def _modules() -> dict[str, Path]:
-    out = {}
-    for path in sorted(ROOT.rglob("*.py")):
-        parts = path.relative_to(ROOT.parent).with_suffix("").parts
-        if parts[-1] == "__init__":
-            parts = parts[:-1]
-        out[".".join(parts)] = path
-    return out
-
-
-def _is_type_checking(test: ast.expr) -> bool:
-    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
-        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
 
 
 def _all_imports(tree: ast.Module):

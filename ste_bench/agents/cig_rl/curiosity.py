@@ -128,18 +128,16 @@ class CuriosityTrainer:
         update's forward is the reward's forward with the graph kept; tested), one pass fewer."""
         fwd, inv = self.module.losses(obs, action, next_obs)
         r_a = self.module.reward_of(fwd)
-        loss = (1.0 - self.cfg.eps) * fwd.mean() + self.cfg.eps * inv.mean()
-        self.optimizer.zero_grad()
-        loss.backward()
-        self.optimizer.step()
-        if self.module.normalise_reward:
-            self.module.track_reward_scale(fwd.mean())
-        return r_a, float(fwd.mean().detach()), float(inv.mean().detach())
+        return (r_a, *self._step(fwd, inv))
 
     def update(self, obs: th.Tensor, action: th.Tensor, next_obs: th.Tensor) -> tuple[float, float]:
         """One gradient step on a batch; returns the batch means of (L_fwd, L_inv) before the step (and
         folds the batch's L_fwd into the reward scale with ``normalise_reward``)."""
-        fwd, inv = self.module.losses(obs, action, next_obs)
+        return self._step(*self.module.losses(obs, action, next_obs))
+
+    def _step(self, fwd: th.Tensor, inv: th.Tensor) -> tuple[float, float]:
+        """One gradient step on the batch's per-sample losses (B,) L_fwd and L_inv (L_c of Eq. 12, weighted by
+        eps); returns their batch means before the step and folds L_fwd into the reward scale."""
         loss = (1.0 - self.cfg.eps) * fwd.mean() + self.cfg.eps * inv.mean()
         self.optimizer.zero_grad()
         loss.backward()
