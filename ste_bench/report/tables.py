@@ -363,6 +363,7 @@ class Builder:
                          if f.rel not in mains and f.leaf not in fixed},
                         key=lambda s: (paper_keys.index(s.split("__")[0]) if s.split("__")[0] in paper_keys
                                        else len(paper_keys), s))
+        explained: list[str] = []
         for leaf in leaves:
             fs = [self.cat.get(rule, env, leaf) for env in envs]
             learned = any(f is not None and f.learned for f in fs)
@@ -374,6 +375,7 @@ class Builder:
                 continue
             rows = self.group_rows(b, rule, f"`{leaf}`", groups, envs, metrics, {}, tests)
             (trained if learned else other).rows += rows
+            explained.append(self._what_folder_is(rule, envs, leaf, fs))
         sections += [s for s in (trained, other) if s.rows]
         notes = self._cell_notes(rule, envs, "Table III", tests, sections)
         notes += [
@@ -389,11 +391,31 @@ class Builder:
             f"to the information planners; the reading-grid rows use the {LEGACY_GRID} instead of ours, which "
             "covers the whole predictive range (docs/results.md, \"Explanatory rows\").",
         ]
+        if explained:
+            notes.append("What each of the other folders is (read from its manifest): " + "; ".join(explained) + ".")
         b.table = Table("table3", "Table III: comparison with existing methods (ours beside the paper's)",
                         "SR (%) and MTD (m) per environment; our value with its 95 % interval and count, the "
                         "paper's beside it.", self._groups(envs, metrics, True), sections, notes,
                         self._paired_md(tests))
         return b
+
+    def _what_folder_is(self, rule: str, envs: tuple[str, ...], leaf: str, fs: list) -> str:
+        """One line on an explanatory folder, from its manifest: a learned folder's training variant,
+        profile, seed and evaluation options; a training-free folder's config where it differs from the
+        planner's own folder (``<env>/<planner>``) on the same env."""
+        f = next(x for x in fs if x is not None)
+        if f.learned:
+            opts = {k: v for k, v in f.planner_config.items() if k not in ("agent_config", "checkpoint", "variant")}
+            how = ", ".join(f"{k} = {v}" for k, v in sorted(opts.items())) or "its default evaluation mode"
+            present = [x for x in fs if x is not None]
+            where = ("on the env it is scored on" if all(x.trained_env == x.env for x in present)
+                     else "on " + ", ".join(sorted({str(x.trained_env) for x in present})))
+            return (f"`{leaf}`, {f.planner} trained as variant `{f.trained_variant}` ({f.profile}, seed {f.seed}, "
+                    f"{where}), evaluated with {how}")
+        base = next((m for env in envs if (m := self.cat.get(rule, env, f.planner)) is not None), None)
+        diff = {k: v for k, v in f.planner_config.items() if base is None or base.planner_config.get(k) != v}
+        return f"`{leaf}`, {f.planner} with " + (", ".join(f"{k} = {v}" for k, v in sorted(diff.items()))
+                                                 or "the config of its own folder")
 
     def _groups(self, envs, metrics, with_paper: bool) -> list[tuple[str, list[str]]]:
         cols = []
