@@ -56,14 +56,15 @@ def _module_level_imports(tree: ast.Module):
             stack.extend(node.body)
 
 
-def import_graph() -> dict[str, set[str]]:
-    """module -> the ste_bench modules its import runs (see the module docstring)."""
+def import_graph(statements=_module_level_imports) -> dict[str, set[str]]:
+    """module -> the ste_bench modules its import runs (see the module docstring); ``statements(tree)``
+    picks the import statements that count (``tests/test_layers.py`` passes every one, at any depth)."""
     modules = _modules()
     graph: dict[str, set[str]] = {m: set() for m in modules}
     for name, path in modules.items():
         is_package = path.name == "__init__.py"
         package = name if is_package else name.rpartition(".")[0]
-        for node in _module_level_imports(ast.parse(path.read_text(), str(path))):
+        for node in statements(ast.parse(path.read_text(), str(path))):
             if isinstance(node, ast.Import):
                 targets = [alias.name for alias in node.names]
             else:

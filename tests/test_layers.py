@@ -20,7 +20,7 @@ import pytest
 
 import ste_bench
 
-from .test_imports import _is_type_checking, _modules, find_cycle
+from .test_imports import _is_type_checking, _modules, find_cycle, import_graph
 
 ROOT = Path(ste_bench.__file__).resolve().parent
 PACKAGE = "ste_bench"
@@ -63,27 +63,7 @@ def _all_imports(tree: ast.Module):
 
 def full_import_graph() -> dict[str, set[str]]:
     """module -> every ste_bench module it imports, anywhere in its source."""
-    modules = _modules()
-    graph: dict[str, set[str]] = {m: set() for m in modules}
-    for name, path in modules.items():
-        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-        for node in _all_imports(ast.parse(path.read_text(), str(path))):
-            if isinstance(node, ast.Import):
-                targets = [alias.name for alias in node.names]
-            else:
-                if node.level:
-                    parts = package.split(".")
-                    base = ".".join(parts[: len(parts) - (node.level - 1)] + ([node.module] if node.module else []))
-                else:
-                    base = node.module or ""
-                targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in modules else base for a in node.names]
-            for target in targets:
-                if target == PACKAGE or target.startswith(PACKAGE + "."):
-                    while target not in modules and "." in target:
-                        target = target.rpartition(".")[0]
-                    if target != name:
-                        graph[name].add(target)
-    return graph
+    return import_graph(_all_imports)
 
 
 def layer_of(module: str) -> int:
