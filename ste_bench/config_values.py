@@ -59,3 +59,20 @@ def parse_config(items: list[str], option: str = "--config", dotted: bool = Fals
         except ValueError as err:
             raise ValueError(f"{option} {key}: {err}") from None
     return out
+
+
+def toml_kind(value) -> str:
+    """``value``'s TOML type in words, for messages ("a boolean", "an integer", "a table", ...)."""
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, int):
+        return "an integer"
+    if isinstance(value, float):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, dict):
+        return "a table"
+    return "a date or time"

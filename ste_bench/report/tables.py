@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import __version__
+from ..config_values import toml_kind as _kind
 from . import robustness_table
 from .metrics import Estimate
 from .results_catalog import RULES, Catalog, Folder, scan
@@ -680,11 +681,6 @@ _PAPER_ROWS = {
     "table5": (SIM_ENVS, tuple(f"eta_{_fmt_g(e)}" for e in ETAS), ("sr", "mtd")),
     "table6": (("infotaxis", "mvg_rddpg", "cig_rl"), REAL_ENVS, ("sr", "sn", "ct_ms")),
 }
-
-
-def _kind(value) -> str:
-    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "a list",
-            dict: "a table"}.get(type(value), type(value).__name__)
 
 
 def check_paper(data: dict, where: str) -> dict:

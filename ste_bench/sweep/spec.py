@@ -73,6 +73,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..config_values import toml_kind as _kind
 from ..names import check_name
 
 DEFAULTS = {"envs": ("env1", "env2"), "episodes": 1000, "out": "results", "train_out": "results",
@@ -146,23 +147,6 @@ def toml_text(value) -> str:
     if isinstance(value, list | tuple):
         return "[" + ", ".join(toml_text(v) for v in value) + "]"
     raise TypeError(f"unsupported value {value!r}")
-
-
-def _kind(value) -> str:
-    """``value``'s TOML type in words, for messages."""
-    if isinstance(value, bool):
-        return "a boolean"
-    if isinstance(value, int):
-        return "an integer"
-    if isinstance(value, float):
-        return "a number"
-    if isinstance(value, str):
-        return "a string"
-    if isinstance(value, list):
-        return "a list"
-    if isinstance(value, dict):
-        return "a table"
-    return "a date or time"
 
 
 def _fail(where: str, msg: str) -> SpecError:
