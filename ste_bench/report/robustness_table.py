@@ -17,7 +17,6 @@ import numpy as np
 
 from ..envs import load_env
 from ..sim.mismatch import LEVELS, describe
-from .metrics import paired_comparison
 from .results_catalog import Catalog, Folder
 from .row_stats import StatsCache
 from .table_render import DAGGER, MISSING, Ours, Row, Section, Table
@@ -85,8 +84,7 @@ def build(cat: Catalog, stats: StatsCache, envs: tuple[str, ...], planner_order:
                     mark = ""
                     if metric == "sr" and lv != "none" and found.get("none") is not None:
                         b = found["none"]
-                        c = paired_comparison(f.df["scenario_id"], f.df["success"], f.df["distance_m"],
-                                              b.df["scenario_id"], b.df["success"], b.df["distance_m"])
+                        c = stats.paired(f, b)
                         n_tested += 1
                         if c.n_shared > 0 and c.mcnemar_p < ALPHA:
                             mark, n_marked = DAGGER, n_marked + 1

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from ..envs import EnvSpec
+from ..envs import MODEL_FIELDS, EnvSpec
 from .plume import PlumeParams
 from .scenario import Scenario
 
@@ -42,6 +42,11 @@ MEANDER_BRANCH = 4
 
 def _branch_rng(scenario: Scenario, branch: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(scenario.episode_seed, spawn_key=(branch,)))
+
+
+def _has_errors(env: EnvSpec) -> bool:
+    """True when the env sets a parameter error (a meander alone leaves the assumed plume true)."""
+    return (env.mismatch_D, env.mismatch_tau, env.mismatch_V, env.mismatch_chi_deg) != (0.0, 0.0, 0.0, 0.0)
 
 
 def model_errors(env: EnvSpec, scenario: Scenario) -> tuple[float, float, float, float]:
@@ -57,7 +62,7 @@ def assumed_plume(env: EnvSpec, scenario: Scenario) -> PlumeParams:
     """The plume the filter and the planners assume on ``scenario`` under ``env`` (``Task.plume``): the
     true one when the env sets no parameter error (the same object's values, so rows are unchanged)."""
     true = scenario.plume
-    if (env.mismatch_D, env.mismatch_tau, env.mismatch_V, env.mismatch_chi_deg) == (0.0, 0.0, 0.0, 0.0):
+    if not _has_errors(env):
         return true
     e_d, e_tau, e_v, e_chi = model_errors(env, scenario)
     return PlumeParams(D=true.D * (1.0 + e_d), tau=true.tau * (1.0 + e_tau), V=true.V * (1.0 + e_v),
@@ -135,15 +140,11 @@ LEVELS: dict[str, dict[str, object]] = {
 def model_fields(spec: dict) -> dict[str, object]:
     """The model-mismatch fields an env's ``to_dict()`` (a manifest's ``config.env.spec``) sets, with the
     defaults filled in: two specs have the same model exactly when these are equal."""
-    from ..envs import MODEL_FIELDS
-
     return {f: spec.get(f, default) for f, default in MODEL_FIELDS.items()}
 
 
 def level_of(spec: dict) -> str | None:
     """The name of the ``LEVELS`` entry whose model ``spec`` has, or None when it is none of them."""
-    from ..envs import MODEL_FIELDS
-
     have = model_fields(spec)
     for name, fields in LEVELS.items():
         if have == {**MODEL_FIELDS, **fields}:
@@ -154,7 +155,7 @@ def level_of(spec: dict) -> str | None:
 def describe(env: EnvSpec) -> str:
     """One line naming the env's model mismatch ("none" when the filter knows the truth)."""
     parts = []
-    if (env.mismatch_D, env.mismatch_tau, env.mismatch_V, env.mismatch_chi_deg) != (0.0, 0.0, 0.0, 0.0):
+    if _has_errors(env):
         uniform = env.mismatch_draw == "uniform"
         errs = [f"{name} ±{abs(100 * v):g} %" if uniform else f"{name} {100 * v:+g} %"
                 for name, v in (("D", env.mismatch_D), ("tau", env.mismatch_tau), ("V", env.mismatch_V)) if v]
