@@ -205,6 +205,7 @@ class RayBackend(Backend):
         self.extra_excludes = tuple(extra_excludes)
         self._owned = False
         self._started = False
+        self._node_lost = False  # set when Ray lost the driver's node (map_chunks): close() then leaves Ray be
 
     def start(self) -> None:
         """Start or join Ray now (``init_ray``); later calls do nothing."""
@@ -219,7 +220,9 @@ class RayBackend(Backend):
                 "max_retries": MAX_RETRIES}
 
     def close(self) -> None:
-        if self._owned and ray.is_initialized():
+        # After a lost node, ray.shutdown() can make Ray's core worker end this process (exit code 1)
+        # before the CLI prints its error line (measured); Ray's own atexit hook shuts it down after it.
+        if self._owned and ray.is_initialized() and not self._node_lost:
             ray.shutdown()
         self._owned = False
         self._started = False
@@ -245,6 +248,7 @@ class RayBackend(Backend):
                     raise cause from None
                 raise EpisodeFailed(f"{type(cause).__name__}: {cause}", str(err)) from None
             except (TaskCancelledError, RayError) as err:  # retries spent, or the node the driver uses is gone
+                self._node_lost = True
                 raise PlannerError(f"Ray lost the task's worker or node ({type(err).__name__}) while running "
                                    f"episodes, after up to {MAX_RETRIES} retries; rerun the same command to resume "
                                    "(with fewer --workers if memory is short)") from None
