@@ -179,6 +179,7 @@ def audit(agent: str, env_spec: EnvSpec, variant: str = "default", profile: str 
         ValueError: an unknown agent, variant or profile, a planner that is not learned, or a
             checkpoint of another agent.
     """
+    from .agents.common.binding import training_env
     from .agents.common.profiles import get_profile
 
     cls = planner_class(agent)
@@ -197,7 +198,7 @@ def audit(agent: str, env_spec: EnvSpec, variant: str = "default", profile: str 
         trainer.cfg = apply_overrides(trainer.cfg, _nested(overrides))
         check_config(trainer.cfg)
     gamma = float(trainer.cfg.gamma)
-    train_env = env_spec.replace(n_particles=prof.n_particles, max_steps=prof.max_steps)
+    train_env = training_env(trainer, env_spec, prof)  # the profile's filter and steps, the agent's rules
     scenarios = sample_scenarios(train_env, episodes, seed=seed)
     todo = [(label, make_planner(name, **config)) for label, name, config in behaviours]
     if checkpoint is not None:

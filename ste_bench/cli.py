@@ -74,6 +74,7 @@ def _fail(msg: str, code: int = EXIT_BAD_INPUT) -> int:
 
 from .config_values import parse_config, parse_config_value  # noqa: E402,F401
 from .envs.overrides import _SCENARIO_FIELDS, apply_env_overrides  # noqa: E402,F401
+from .envs import EnvSpec  # noqa: E402
 
 # ----------------------------------------------------------------------------- commands
 
@@ -94,7 +95,7 @@ def _cmd_run(args) -> int:
     from .runner.records import load_results
     from .sim.scenario import eval_scenarios
 
-    config, label = _checkpoint_config(args, env, parse_config(args.config))
+    config, label, env = _checkpoint_config(args, env, parse_config(args.config))
     if label is not None and variant == "default":
         variant = label
     scenarios = eval_scenarios(env, args.episodes, args.seed, draw_hint="--seed S")
@@ -233,11 +234,13 @@ def _cmd_compare(args) -> int:
     return 0
 
 
-def _checkpoint_config(args, env, config: dict) -> tuple[dict, str | None]:
+def _checkpoint_config(args, env, config: dict) -> tuple[dict, str | None, EnvSpec]:
     """``config`` with ``checkpoint`` bound (``binding.bind_checkpoint``) from ``--checkpoint PATH`` or
-    ``--config checkpoint=PATH`` alike, and the checkpoint's results label (profile, variant, seed;
-    None without a checkpoint).  The folder must be a training folder with a manifest, trained on
-    ``env`` unless ``--allow-other-env``; a learned planner without a checkpoint is refused."""
+    ``--config checkpoint=PATH`` alike, the checkpoint's results label (profile, variant, seed;
+    None without a checkpoint) and the env to score it on (``env`` under the boundary rule the model
+    was trained with, ``CheckpointBinding.evaluation_env``).  The folder must be a training folder with
+    a manifest, trained on ``env`` unless ``--allow-other-env``; a learned planner without a checkpoint
+    is refused."""
     from .registry import planner_class
 
     given = args.checkpoint if args.checkpoint is not None else config.get("checkpoint")
@@ -249,11 +252,11 @@ def _checkpoint_config(args, env, config: dict) -> tuple[dict, str | None]:
                              f"`ste-bench train --agent {args.agent} --env {env.name}`")
         if args.allow_other_env:
             raise ValueError("--allow-other-env only applies with --checkpoint")
-        return config, None
+        return config, None, env
     from .agents.common.binding import bind_checkpoint
 
     bound = bind_checkpoint(str(given), env.name, allow_other_env=args.allow_other_env)  # refuses another env's
-    return bound.planner_config(config), bound.label
+    return bound.planner_config(config), bound.label, bound.evaluation_env(env)
 
 
 def _one_scenario(env, scenario_id: int, seed: int | None):
@@ -284,7 +287,7 @@ def _cmd_plot_episode(args) -> int:
     out = check_suffix(args.out) if args.out is not None else None
     env = apply_env_overrides(load_env(args.env), args.env_set, frozen=args.seed is None)
     scenario = _one_scenario(env, args.scenario, args.seed)
-    config, _ = _checkpoint_config(args, env, parse_config(args.config))
+    config, _, env = _checkpoint_config(args, env, parse_config(args.config))
     planner = make_planner(args.agent, **config)
     if out is None:
         out = Path(f"episode_{planner.name}_{env.name}_{scenario.scenario_id}.png")

@@ -74,6 +74,9 @@ class Task:
         q_prior: (low, high) of the uniform prior on q.
         start: (2,) start position, m.
         convergence_metric, convergence_threshold: the stop rule the runner applies.
+        boundary: the boundary rule (``envs.BOUNDARY_RULES``): "suite" (a move that would leave the
+            area ends the episode as a failure) or "clip" (the position is clipped to the area's edge
+            and the move counts, ``clip_to_area``).
     """
 
     env_name: str
@@ -88,6 +91,13 @@ class Task:
     start: tuple[float, float]
     convergence_metric: str
     convergence_threshold: float
+    boundary: str = "suite"
+
+    def clip_to_area(self, x: float, y: float) -> tuple[float, float]:
+        """(x, y) clipped to the closed search area, coordinate by coordinate (the "clip" boundary
+        rule: Park's and Shi's public envs clip each coordinate at the border the same way)."""
+        x0, x1, y0, y1 = self.area
+        return min(max(float(x), x0), x1), min(max(float(y), y0), y1)
 
     def contains(self, x: float, y: float) -> bool:
         """True when (x, y) lies inside the closed search area."""

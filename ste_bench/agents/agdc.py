@@ -159,6 +159,9 @@ class AGDC(DQNPlanner):
         "default": {},
         "no_cessation": {"zeta": 0.0},
         "cig_reward": {"shi_reward": False, "reward": {"information": True}},
+        # Shi's env's boundary rule (STE_Env_discrete/PlumeModelEnv.py): the position clipped at the edge,
+        # the move counting, no border penalty (Shi's -1 per step is all a clipped move pays).
+        "shi_env": {"env_rules": {"boundary": "clip"}},
     }
     PARAMETRIC_VARIANTS = {"zeta": ("zeta",), "headings": ("n_headings",)}
     cfg: AGDCConfig

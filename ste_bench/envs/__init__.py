@@ -24,9 +24,12 @@ naming the field, the value and what is expected:
   "uniform"``), ``mismatch_chi_deg`` within [-180, 180], ``mismatch_draw`` one of ``MISMATCH_DRAWS``,
   ``meander_std_deg`` within [0, 180] and ``meander_corr_steps`` > 0.
 
+* ``boundary`` (``[episode] boundary``) one of ``BOUNDARY_RULES``: "suite" (default) or "clip".
+
 The model-mismatch fields default to "no mismatch" (the filter knows the true plume, as in the paper)
 and are left out of ``to_dict`` and so of the fingerprint and the manifest while they hold their
 defaults: an env without mismatch is the env it always was, and its results folders stay its own.
+So is ``boundary`` at "suite" (``RULE_FIELDS``).
 
 A TOML file may hold only the known tables and keys (a typo is refused rather than ignored).
 """
@@ -45,6 +48,14 @@ from pathlib import Path
 from ..names import check_name
 
 CONVERGENCE_METRICS = ("position_std_m", "normalised_std")
+#: The boundary rules (``EnvSpec.boundary``): what happens to a move that would leave the area.
+#: "suite": evaluation ends the episode as a failure (``out_of_area``), training refuses the move with
+#: the agent's penalty (``agents/common/env.py``); "clip": in training and evaluation alike the position
+#: is clipped to the area's edge and the move counts (the rule of Park's and Shi's public envs).
+BOUNDARY_RULES = ("suite", "clip")
+#: Episode-rule fields added after results were committed, with their defaults: omitted from ``to_dict``
+#: at these values, as the model-mismatch fields are.
+RULE_FIELDS = {"boundary": "suite"}
 #: How the model errors apply per scenario (``sim/mismatch.py``): as given, or each drawn uniformly
 #: from [-|e|, +|e|] on the scenario's own seed branch.
 MISMATCH_DRAWS = ("fixed", "uniform")
@@ -147,6 +158,8 @@ class EnvSpec:
     mismatch_draw: str = "fixed"       # "fixed": the errors as given; "uniform": drawn per scenario
     meander_std_deg: float = 0.0       # stationary std of the true wind direction around its mean, deg
     meander_corr_steps: float = 20.0   # correlation time of that meander, in steps
+    # The boundary rule (BOUNDARY_RULES): "suite" (default) or "clip".
+    boundary: str = "suite"
 
     def __post_init__(self) -> None:
         check_name("env name", self.name)
@@ -187,6 +200,8 @@ class EnvSpec:
                 raise EnvSpecError(w, field, pos, expected.replace("must be", "lies outside the area; it must be"))
             put(field, xy)
         self._check_model_fields(put)
+        if not (isinstance(self.boundary, str) and self.boundary in BOUNDARY_RULES):
+            raise EnvSpecError(w, "boundary", self.boundary, f"must be one of {', '.join(BOUNDARY_RULES)}")
 
     def _check_model_fields(self, put) -> None:
         """Validate and normalise the model-mismatch fields (module docstring)."""
@@ -228,9 +243,10 @@ class EnvSpec:
         return self.x_range[0] <= x <= self.x_range[1] and self.y_range[0] <= y <= self.y_range[1]
 
     def to_dict(self) -> dict:
-        """Every field, except the model-mismatch ones that hold their defaults (module docstring)."""
+        """Every field, except the model-mismatch and rule fields that hold their defaults (module
+        docstring)."""
         d = asdict(self)
-        for f, default in MODEL_FIELDS.items():
+        for f, default in {**MODEL_FIELDS, **RULE_FIELDS}.items():
             if d[f] == default:
                 del d[f]
         return d
@@ -266,7 +282,7 @@ _TOML = {
     None: {"name": "name", "version": "version", "description": "description"},
     "area": {"x": "x_range", "y": "y_range"},
     "episode": {"step_length": "step_length", "max_steps": "max_steps", "success_radius": "success_radius",
-                "train_success_radius": "train_success_radius"},
+                "train_success_radius": "train_success_radius", "boundary": "boundary"},
     "start": {"position": "start"},
     "source": {"position": "source"},
     "ranges": {"q": "q_range", "tau": "tau_range", "D": "D_range", "V": "V_range", "chi_deg": "chi_deg_range"},
@@ -279,7 +295,8 @@ _TOML = {
 }
 _OPTIONAL_TABLES = ("start", "source", "mismatch", "meander")
 #: (table, key) pairs that may be left out; every key of the model tables may.
-_OPTIONAL_KEYS = {(None, "description"), ("episode", "train_success_radius"), ("start", "position"),
+_OPTIONAL_KEYS = {(None, "description"), ("episode", "train_success_radius"), ("episode", "boundary"),
+                  ("start", "position"),
                   ("source", "position"), *(("mismatch", k) for k in _TOML["mismatch"]),
                   *(("meander", k) for k in _TOML["meander"])}
 _TOML_KEY = {f: (k if t is None else f"[{t}] {k}") for t, keys in _TOML.items() for k, f in keys.items()}

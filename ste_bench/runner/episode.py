@@ -11,8 +11,10 @@ observations into headings.  One episode:
 5. if the planner returned ``planner.STOP`` (cessation: the planner ends its own episode, e.g. AGDC's
    goal detection): stop, reason ``"stopped"`` (no move; the estimate of the belief it was shown is
    scored);
-6. if a move of ``step_length`` along it would leave the area: stop, reason ``"out_of_area"``
-   (the agent does not move); else move, sense, update the filter and go to 2.
+6. if a move of ``step_length`` along it would leave the area: under the suite's boundary rule
+   (``env.boundary = "suite"``, the default) stop, reason ``"out_of_area"`` (the agent does not move);
+   under ``"clip"`` the position is clipped to the area's edge (``Task.clip_to_area``) and the move
+   counts; then move, sense, update the filter and go to 2.
 
 Convergence is checked before the step limit, so an episode whose 300th reading converges the filter
 counts as converged; both are checked before the planner is asked, so a planner can stop only an
@@ -133,6 +135,7 @@ def make_task(env: EnvSpec, scenario: Scenario) -> Task:
         start=(scenario.start_x, scenario.start_y),
         convergence_metric=env.convergence_metric,
         convergence_threshold=env.convergence_threshold,
+        boundary=env.boundary,
     )
 
 
@@ -224,8 +227,10 @@ def _loop(planner: Planner, task: Task, scenario: Scenario, headings: list[float
             headings.append(h)
         nx, ny = task.next_position((x, y), h)
         if not task.contains(nx, ny):
-            reason = "out_of_area"
-            break
+            if task.boundary != "clip":
+                reason = "out_of_area"
+                break
+            nx, ny = task.clip_to_area(nx, ny)  # the "clip" rule: the move counts, ending on the edge
         x, y = nx, ny
         steps += 1
         z, resampled = sense(x, y, steps)

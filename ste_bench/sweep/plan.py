@@ -132,6 +132,7 @@ def plan_evaluation(unit: Unit, rates: Rates) -> None:
         from ..agents.common.binding import bind_checkpoint
 
         bound = bind_checkpoint(unit.train_dir, env.name)
+        env = bound.evaluation_env(env)  # the boundary rule the model was trained with
         config = bound.planner_config(config)
         variant = bound.variant(cell.eval_label)
     planner = make_planner(cell.planner, **config)

@@ -16,7 +16,9 @@ from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.gmm_ig_rl import GMMIGRL
 from ste_bench.agents.pc_dqn import PCDQN
 
-DQN_KEYS = [f.name for f in dataclasses.fields(DQNSettings)]
+# env_rules is recorded only when a variant sets it (DQNSettings.RECORDED_WHEN_SET): default manifests
+# stay as they were before the field existed.
+DQN_KEYS = [f.name for f in dataclasses.fields(DQNSettings) if f.name not in DQNSettings.RECORDED_WHEN_SET]
 # The manifest keys of each default config, in order: committed training folders are bound to them.
 MANIFEST_KEYS = {
     PCDQN: [*DQN_KEYS, "encoder", "dbscan_clusters", "dbscan_eps", "dbscan_min_samples", "reward"],
@@ -38,7 +40,8 @@ def test_every_dqn_planner_keeps_its_manifest_keys_in_order_and_the_shared_setti
     assert issubclass(agent, DQNPlanner) and issubclass(agent.config_class, DQNSettings)
     planner = agent()
     assert list(planner.config_dict()) == MANIFEST_KEYS[agent]
-    assert {k: getattr(planner.cfg, k) for k in DQN_KEYS} == dataclasses.asdict(DQNSettings())
+    assert {k: getattr(planner.cfg, k) for k in DQN_KEYS} == {
+        k: v for k, v in dataclasses.asdict(DQNSettings()).items() if k in DQN_KEYS}
     assert planner.actions() == DiscreteHeadings(8)
     assert agent(variant="headings_4").actions() == DiscreteHeadings(4)
 

@@ -52,6 +52,7 @@ from typing import ClassVar
 
 from ..common.configs import check_learner_config
 from ..common.encoders import GMMFeatures
+from ..common.env_rules import EnvRules
 from ..common.rewards import RewardConfig
 from ..common.sb3_planner import SB3Planner
 from .curiosity_config import CuriosityConfig
@@ -104,6 +105,9 @@ class CIGRLConfig:
             learner's states, an expert warm-up, an auxiliary actor loss w * mean|Q| * L_imit); 0 is
             off.  NOT the paper's method: a labelled variant that measures how far SAC is from what
             the state allows.
+        env_rules: the training env's episode rules where they differ from the env preset's
+            (``common/env_rules.py``: the boundary rule, shared with evaluation; a convergence test and
+            success radius of training).  Empty (the preset's rules) by default.
     """
 
     net_arch: tuple[int, ...] = (256, 64)
@@ -121,10 +125,11 @@ class CIGRLConfig:
     target_entropy: float | None = None
     ent_coef_init: float = 1.0
     imitation_weight: float = 0.0
+    env_rules: EnvRules = field(default_factory=EnvRules)
 
     #: Fields added after checkpoints were committed: left out of manifests at their default.
     RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("gmm_features", "target_entropy", "ent_coef_init",
-                                                    "imitation_weight")
+                                                    "imitation_weight", "env_rules")
 
     def __post_init__(self) -> None:
         check_learner_config(self)

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 from ... import provenance
 from ...runner import records
 from .checkpoint import CheckpointError, read_manifest, resolve_checkpoint, results_label
+from .env_rules import trained_boundary
 
 if TYPE_CHECKING:
     from ...envs import EnvSpec
@@ -33,12 +34,21 @@ def training_dir(out_root: str | Path, env_name: str, agent_name: str, variant: 
     return records.run_dir(Path(out_root) / "train", env_name, agent_name, variant) / f"{profile}-seed{seed}"
 
 
+def training_env(trainer: Trainer, env: EnvSpec, profile: TrainingProfile) -> EnvSpec:
+    """The spec of ``trainer``'s training env on ``env``: the profile's particle count and episode length,
+    then the agent's own episode rules (``trainer.training_env_spec``, its ``env_rules``: a boundary rule,
+    a convergence test).  Idempotent: applied to its own result it gives the same spec."""
+    env = env.replace(n_particles=profile.n_particles, max_steps=profile.max_steps)
+    rules = getattr(trainer, "training_env_spec", None)  # a Trainer written before env rules has none
+    return rules(env) if rules is not None else env
+
+
 def training_binding(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int) -> dict:
     """The config a training folder is bound to (its manifest's first keys): agent, variant, agent
-    config, profile, seed and the training env (the profile's particle count and episode length).  A
-    folder whose manifest differs in any of these is refused by ``train`` and planned as stale by the
-    sweep."""
-    env = env.replace(n_particles=profile.n_particles, max_steps=profile.max_steps)
+    config, profile, seed and the training env (``training_env``: the profile's particle count and
+    episode length, the agent's episode rules).  A folder whose manifest differs in any of these is
+    refused by ``train`` and planned as stale by the sweep."""
+    env = training_env(trainer, env, profile)
     return provenance.jsonable({
         "agent": trainer.name, "variant": trainer.variant, "agent_config": trainer.config_dict(),
         "profile": profile.to_dict(), "seed": seed, "env": {"name": env.name, "spec": env.to_dict(),
@@ -70,6 +80,28 @@ class CheckpointBinding:
         evaluation mode such as ``stoch-feasible``)."""
         return f"{self.label}-{eval_label}" if eval_label else self.label
 
+    @property
+    def boundary(self) -> str:
+        """The boundary rule the model was trained under (``env_rules.trained_boundary``)."""
+        return trained_boundary(self.manifest)
+
+    def evaluation_env(self, env: EnvSpec) -> EnvSpec:
+        """``env`` under the boundary rule this model was trained with: no planner is scored under a
+        rule it was not trained with (``env_rules``).  An env left at the suite's rule takes the
+        training's; an env that asks for another rule explicitly (``--env-set boundary=...``) is refused.
+
+        Raises:
+            CheckpointError: ``env.boundary`` is neither the suite's default nor the training's rule.
+        """
+        trained = self.boundary
+        if env.boundary == trained:
+            return env
+        if env.boundary != "suite":
+            raise CheckpointError(f"{self.directory} was trained under the {trained!r} boundary rule; scoring it "
+                                  f"under {env.boundary!r} is refused (drop --env-set boundary={env.boundary}, or "
+                                  f"train a model under that rule)")
+        return env.replace(boundary=trained)
+
     def results_dir(self, out_dir: str | Path, env_name: str, planner_name: str, eval_label: str | None = None) -> Path:
         return records.run_dir(out_dir, env_name, planner_name, self.variant(eval_label))
 
@@ -89,4 +121,4 @@ def bind_checkpoint(checkpoint: str | Path, env_name: str, allow_other_env: bool
     return CheckpointBinding(directory.resolve(), manifest, label)
 
 
-__all__ = ["CheckpointBinding", "bind_checkpoint", "training_binding", "training_dir"]
+__all__ = ["CheckpointBinding", "bind_checkpoint", "training_binding", "training_dir", "training_env"]

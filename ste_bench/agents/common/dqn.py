@@ -29,11 +29,12 @@ Importable without torch: ``build_dqn`` takes the model class (``SB3Planner.mode
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from .actions import DiscreteHeadings
 from .configs import check_learner_config
+from .env_rules import EnvRules
 from .sb3_planner import SB3Planner
 
 if TYPE_CHECKING:
@@ -64,6 +65,9 @@ class DQNSettings:
             schedule, linear from initial to final over that fraction of the training steps (SB3's
             defaults: 1.0 -> 0.05 over the first 10 %); epsilon is the probability of an exploratory
             action.
+        env_rules: the training env's episode rules where they differ from the env preset's
+            (``env_rules.py``: the boundary rule, shared with evaluation; a convergence test and success
+            radius of training); empty by default, and then left out of manifests (``RECORDED_WHEN_SET``).
     """
 
     n_headings: int = 8
@@ -76,6 +80,10 @@ class DQNSettings:
     exploration_fraction: float = 0.1
     exploration_initial_eps: float = 1.0
     exploration_final_eps: float = 0.05
+    env_rules: EnvRules = field(default_factory=EnvRules)
+
+    #: Fields added after checkpoints were committed: left out of manifests at their default.
+    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("env_rules",)
 
 
 def check_dqn_config(cfg: Any) -> None:

@@ -11,8 +11,13 @@ any action set of ``actions.py`` (e.g. ``DiscreteHeadings(8)`` for DQN agents) v
 Observation: ``encoder.encode(belief, position, last_heading)``, float32 in [0, 1]^dim; ``last_heading``
 is the heading of the step's action (rad, also when the move was refused), None after ``reset``.
 Termination: convergence of the filter (success when the estimate is within the training radius,
-3 m; +10).  A move that would leave the area gets -5 and is refused: the agent stays and senses again
+3 m; +10).  The boundary rule is the env spec's (``EnvSpec.boundary``).  Under the suite's ("suite",
+the default) a move that would leave the area gets -5 and is refused: the agent stays and senses again
 (``RewardConfig.out_of_area_ends_episode`` makes it terminal instead, the evaluation runner's rule).
+Under "clip" (the runner's rule too, so training and evaluation share it) the position is clipped to
+the area's edge and the move counts: the step's own reward at the clipped position, plus
+``RewardConfig.out_of_area_penalty`` as the ``boundary`` term (an agent whose source pays no border
+penalty sets it to 0), and ``info["clipped_move"]`` is True.
 Truncation: the step limit.
 Cessation (the agent ends its own episode, the training twin of ``planner.STOP`` in the runner;
 reason ``"stopped"``, terminal): an action whose heading is ``STOP`` (a learned cessation action:
@@ -74,6 +79,7 @@ class STEEnv(gym.Env):
             update (module docstring); None (default): none.
 
     ``info`` of each step: ``reason`` ("converged", "max_steps", "stopped", "out_of_area" or ""), ``is_success``,
+    ``refused_move`` / ``clipped_move`` (the move would have left the area: refused, or clipped),
     ``mi``, ``distance``, ``weight``, ``error_m`` (at the end), ``scenario_id``, and ``reward_terms``: the
     step's reward split by piece (``information``, ``distance``, ``boundary``, ``goal``; scaled like the
     reward, summing to it up to rounding), which ``ste-bench audit`` adds up.  An agent's reward wrapper
@@ -155,7 +161,7 @@ class STEEnv(gym.Env):
     def _step_info(self) -> dict:
         """A step's ``info`` before anything happened (see the class docstring for the keys)."""
         return {"reason": "", "is_success": False, "mi": 0.0, "distance": 0.0, "weight": 1.0,
-                "refused_move": False, "scenario_id": self._scenario.scenario_id, "reward_terms": {}}
+                "refused_move": False, "clipped_move": False, "scenario_id": self._scenario.scenario_id, "reward_terms": {}}
 
     def _declare(self, info: dict, reason: str) -> bool:
         """The episode ends declaring its estimate (a convergence or a stop): ``info`` gets ``reason``,
@@ -175,6 +181,10 @@ class STEEnv(gym.Env):
         nx, ny = self.task.next_position((self.x, self.y), heading)
         info = self._step_info()
         inside = self.task.contains(nx, ny)
+        clipped = not inside and self.task.boundary == "clip"
+        if clipped:  # the "clip" rule: the move counts, ending on the area's edge (the penalty is added below)
+            nx, ny = self.task.clip_to_area(nx, ny)
+            inside = True
         if not inside and cfg.out_of_area_ends_episode:
             info.update(reason="out_of_area", error_m=self._error(),
                         reward_terms={"boundary": cfg.out_of_area_penalty * cfg.scale})
@@ -199,6 +209,10 @@ class STEEnv(gym.Env):
             dist = distance_term((self.x, self.y), self.belief.estimate, self.task, cfg.distance_units)
             reward = step_reward(mi, dist, weight, cfg)
             info.update(mi=mi, distance=dist, weight=weight, reward_terms=step_terms(mi, dist, weight, cfg))
+            if clipped:
+                reward += cfg.out_of_area_penalty
+                info["clipped_move"] = True
+                info["reward_terms"]["boundary"] = cfg.out_of_area_penalty * cfg.scale
         else:
             reward = cfg.out_of_area_penalty
             info.update(refused_move=True, reward_terms={"boundary": cfg.out_of_area_penalty * cfg.scale})

@@ -246,6 +246,12 @@ class SB3Planner(LearnedPlanner):
         check_config(self.cfg)
         return config_to_dict(self.cfg)
 
+    def training_env_spec(self, env_spec: EnvSpec) -> EnvSpec:
+        """``env_spec`` with the config's ``env_rules`` (``env_rules.EnvRules``) applied, when it has
+        them: the spec ``make_env`` is given in training (``binding.training_env``)."""
+        rules = getattr(self.cfg, "env_rules", None)
+        return rules.training_env_spec(env_spec) if rules is not None else env_spec
+
     def make_env(self, env_spec: EnvSpec, seed: int) -> STEEnv:
         from .env import STEEnv
 

@@ -33,7 +33,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from ... import provenance
 from ...envs import EnvSpec
 from ...runner import records
-from .binding import training_binding, training_dir
+from .binding import training_binding, training_dir, training_env
 from .checkpoint import (
     BUFFER_NAME,
     LOG_NAME,
@@ -74,6 +74,11 @@ class Trainer(Protocol):
 
     def make_env(self, env_spec: EnvSpec, seed: int) -> gym.Env:
         """The training env; its ``unwrapped`` has ``train_seed`` and ``episode_index`` (``STEEnv``)."""
+        ...
+
+    def training_env_spec(self, env: EnvSpec) -> EnvSpec:
+        """``env`` with the agent's own episode rules (``env_rules.EnvRules``; ``env`` when it has none).
+        Optional: ``binding.training_env`` treats a Trainer without it as having none."""
         ...
 
     def build_model(self, vec_env: VecEnv, profile: TrainingProfile, seed: int) -> BaseAlgorithm:
@@ -332,7 +337,7 @@ def train(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int, o
     """
     if not (isinstance(seed, int) and seed >= 0):
         raise ValueError(f"training seed {seed!r} must be an integer >= 0")
-    env = env.replace(n_particles=profile.n_particles, max_steps=profile.max_steps)
+    env = training_env(trainer, env, profile)
     directory = training_dir(out_root, env.name, trainer.name, trainer.variant, profile.name, seed)
     binding = training_binding(trainer, env, profile, seed)
     manifest = _bound_manifest(directory, binding)

@@ -63,13 +63,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from ...belief.view import BeliefView
 from ...planner import Observation, Task
 from ..common.encoders import BeliefEncoder, fit_belief_gmm
+from ..common.env_rules import EnvRules
 from ..common.rewards import RewardConfig
 from ..common.sb3_planner import SB3Planner
 
@@ -116,6 +117,8 @@ class MVGRDDPGConfig:
         conc_max: reading normalisation, readings / conc_max clipped at 1 (100).
         wind_speed_max: wind speed normalisation, V / wind_speed_max (20 m/s).
         reward: ``MVGReward``.
+        env_rules: the training env's episode rules where they differ from the env preset's
+            (``common/env_rules.py``; the ``park_env`` variant sets Park's); empty by default.
     """
 
     net_arch: tuple[int, ...] = (256, 64)
@@ -139,6 +142,10 @@ class MVGRDDPGConfig:
     conc_max: float = 100.0
     wind_speed_max: float = 20.0
     reward: MVGReward = field(default_factory=MVGReward)
+    env_rules: EnvRules = field(default_factory=EnvRules)
+
+    #: Fields added after checkpoints were committed: left out of manifests at their default.
+    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("env_rules",)
 
     def __post_init__(self) -> None:
         if not (self.net_arch and all(isinstance(n, int) and not isinstance(n, bool) and n >= 1
@@ -295,8 +302,9 @@ def _make_env_class():
                 reward = cfg.success_bonus if info["is_success"] else 0.0
                 terms["goal"] = reward
             else:
-                reward = cfg.out_of_area_penalty if info["refused_move"] else 0.0
-                if info["refused_move"]:
+                border = info["refused_move"] or info["clipped_move"]  # refused (suite rule) or clipped
+                reward = cfg.out_of_area_penalty if border else 0.0
+                if border:
                     terms["boundary"] = cfg.out_of_area_penalty
                 if z[-1] > max(float(z[:-1].max()), 0.0):  # the highest so far starts at 0 (Park's)
                     reward += cfg.new_max_bonus
@@ -305,6 +313,18 @@ def _make_env_class():
             return obs, float(reward), terminated, truncated, info
 
     return MVGEnv
+
+
+#: The ``park_env`` variant: the training rules of Park's MVG-RDDPG env (gym_ste_v2
+#: ``envs/pf_cent_gmm_conv/base.py`` over ``envs/common/ste_pf_base.py``), each in place of ours:
+#: the position clipped at the border and the move counting, with no border reward (``_border_reward``
+#: is commented out of that env's ``step``); an episode ends at convergence or the step limit only; the
+#: goal test sqrt(var x / Lx^2 + var y / Ly^2 + var q / q_max^2) < 0.05 (our ``normalised_std``, the same
+#: form over the env's area and q prior) and +100 only when the estimate then lies within 8 m
+#: (``eps = 8.0``).  Evaluation scores it under the same clip rule and the suite's own stop rule.
+PARK_ENV = {"env_rules": {"boundary": "clip", "convergence_metric": "normalised_std", "convergence_threshold": 0.05,
+                          "train_success_radius": 8.0},
+            "reward": {"out_of_area_penalty": 0.0}}
 
 
 # --------------------------------------------------------------------------------------------- planner
@@ -321,7 +341,7 @@ class MVGRDDPG(SB3Planner):
 
     name = "mvg_rddpg"
     config_class = MVGRDDPGConfig
-    VARIANTS = {"default": {}, "wo_gru": {"recurrent": False}}
+    VARIANTS = {"default": {}, "wo_gru": {"recurrent": False}, "park_env": PARK_ENV}
     PARAMETRIC_VARIANTS = {"seq": ("seq_len",)}
     model_path = "ste_bench.agents.mvg_rddpg.recurrent:RecurrentDDPG"
     cfg: MVGRDDPGConfig
