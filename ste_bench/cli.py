@@ -73,8 +73,8 @@ def _fail(msg: str, code: int = EXIT_BAD_INPUT) -> int:
 # (kept importable from here: ``from ste_bench.cli import parse_config, parse_config_value``)
 
 from .config_values import parse_config, parse_config_value  # noqa: E402,F401
-from .envs.overrides import _SCENARIO_FIELDS, apply_env_overrides  # noqa: E402,F401
 from .envs import EnvSpec  # noqa: E402
+from .envs.overrides import _SCENARIO_FIELDS, apply_env_overrides  # noqa: E402,F401
 
 # ----------------------------------------------------------------------------- commands
 

@@ -161,7 +161,8 @@ class STEEnv(gym.Env):
     def _step_info(self) -> dict:
         """A step's ``info`` before anything happened (see the class docstring for the keys)."""
         return {"reason": "", "is_success": False, "mi": 0.0, "distance": 0.0, "weight": 1.0,
-                "refused_move": False, "clipped_move": False, "scenario_id": self._scenario.scenario_id, "reward_terms": {}}
+                "refused_move": False, "clipped_move": False, "scenario_id": self._scenario.scenario_id,
+                "reward_terms": {}}
 
     def _declare(self, info: dict, reason: str) -> bool:
         """The episode ends declaring its estimate (a convergence or a stop): ``info`` gets ``reason``,
