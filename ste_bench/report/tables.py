@@ -79,6 +79,31 @@ REAL_ENVS = ("real_a", "real_b")
 ENV_TITLES = {"env1": "Env 1", "env2": "Env 2", "real_a": "Env A (`real_a`)", "real_b": "Env B (`real_b`)"}
 ALPHA = 0.05
 LEGACY_GRID = "public code's reading grid (20 values over z ± 3σ)"
+#: Table III's rows of learned planners trained (and scored) under their public code's own episode rules:
+#: (planner, training variant, row name).  Each is pooled over its seeds like a main row.
+SOURCE_RULES = (("mvg_rddpg", "park_env", "MVG-RDDPG, Park's env rules"), ("agdc", "shi_env", "AGDC, Shi's env rules"))
+SOURCE_RULES_TITLE = "the public codes' own training rules (clip at the edge, their goal tests)"
+#: One line per fixed explanatory row of Table III (its folder leaf -> what the row is).
+EXPLAINED_ROWS = {
+    "random_heading": "a uniformly random heading each step, redrawn when its move would leave the area; the floor "
+                      "of a planner that ignores the readings",
+    "head_to_estimate": "a step toward the filter's current estimate (the weighted particle mean, 0.3 rad of "
+                        "jitter); the floor of a planner that uses the belief but no information measure",
+    **{f"{k}__h{n}": f"{name} scoring {n} candidate headings instead of the paper's 4 (the same reading grid and "
+                     "candidate rule)" for k, name in (("infotaxis", "Infotaxis"), ("entrotaxis", "Entrotaxis"))
+       for n in (8, 16)},
+    "infotaxis__legacy_grid": "Infotaxis on the public code's 20 future-reading values, linspace(max(0, z - 3s), "
+                              "z + 3s, 20) around the current reading z, scoring sum_j S_j (H(w) - H(w'_j)) with S_j "
+                              "unnormalised (`belief.information`, \"Legacy reading grid\")",
+    "entrotaxis__legacy_grid": "Entrotaxis on the same 20 values, scoring the entropy (log2) of S_j normalised over "
+                               "them (`belief.information`, \"Legacy reading grid\")",
+    "mvg_rddpg__park_env": "MVG-RDDPG trained under Park's gym_ste_v2 rules (`park_env`: the position clipped at the "
+                           "edge with no border penalty, +100 at a normalised std below 0.05 with the estimate "
+                           "within 8 m) and scored under the same clip rule, with the suite's stop rule and 1 m "
+                           "success like every row (method card)",
+    "agdc__shi_env": "AGDC trained under Shi's boundary rule (`shi_env`: the position clipped at the edge, no "
+                     "penalty beyond the -1 of every step) and scored under the same clip rule (method card)",
+}
 FILES = ("table3", "table4", "table5", "table6", "stop_rule", "robustness")
 
 
@@ -354,7 +379,14 @@ class Builder:
             leaf = f"{key}__legacy_grid"
             grid.rows += self.single_rows(b, rule, f"{name}, public code's reading grid (`{leaf}`)", leaf, envs,
                                           metrics, True, tests, expect={"reading_grid": "legacy"})
-        sections += [floors, heads, grid]
+        source = Section(x + SOURCE_RULES_TITLE)
+        for key, variant, name in SOURCE_RULES:
+            groups = {env: self.main_group(rule, env, key, variant_ok=lambda v, want=variant: v == want)
+                      for env in envs}
+            mains |= {f.rel for g in groups.values() for f in g}
+            source.rows += self.group_rows(b, rule, f"{name} (`{key}__{variant}`)", groups, envs, metrics, {},
+                                           tests)
+        sections += [floors, heads, grid, source]
         fixed = {leaf for leaf, _ in FLOORS} | {f"{k}__h{n}" for k, _ in PAPER_PLANNERS[:2] for n in (8, 16)} \
             | {f"{k}__legacy_grid" for k, _ in PAPER_PLANNERS[:2]}
         paper_keys = [k for k, _ in PAPER_PLANNERS]
@@ -387,13 +419,10 @@ class Builder:
             "source, whether or not the filter converged (an episode that hit the step limit or left the area "
             "counts when its estimate is close; Wilson interval; seeds pooled as for SR).  A row far above its "
             "SR finds the source but does not bring the filter to the stop rule.",
-            "Explanatory rows: the reference floors bound what a planner that ignores information gets; the "
-            "heading rows show how much a finer action set (CIG-RL and MVG-RDDPG choose any heading) is worth "
-            f"to the information planners; the reading-grid rows use the {LEGACY_GRID} instead of ours, which "
-            "covers the whole predictive range (docs/results.md, \"Explanatory rows\").",
+            "Explanatory rows (docs/results.md, \"Explanatory rows\"), one line each:",
         ]
-        if explained:
-            notes.append("What each of the other folders is (read from its manifest): " + "; ".join(explained) + ".")
+        notes += [f"`{leaf}`: {line}." for leaf, line in EXPLAINED_ROWS.items()]
+        notes += [f"{line} (read from its manifest)." for line in explained]
         b.table = Table("table3", "Table III: comparison with existing methods (ours beside the paper's)",
                         "SR (%) and MTD (m) per environment; our value with its 95 % interval and count, the "
                         "paper's beside it.", self._groups(envs, metrics, True), sections, notes,
@@ -411,11 +440,11 @@ class Builder:
             present = [x for x in fs if x is not None]
             where = ("on the env it is scored on" if all(x.trained_env == x.env for x in present)
                      else "on " + ", ".join(sorted({str(x.trained_env) for x in present})))
-            return (f"`{leaf}`, {f.planner} trained as variant `{f.trained_variant}` ({f.profile}, seed {f.seed}, "
+            return (f"`{leaf}`: {f.planner} trained as variant `{f.trained_variant}` ({f.profile}, seed {f.seed}, "
                     f"{where}), evaluated with {how}")
         base = next((m for env in envs if (m := self.cat.get(rule, env, f.planner)) is not None), None)
         diff = {k: v for k, v in f.planner_config.items() if base is None or base.planner_config.get(k) != v}
-        return f"`{leaf}`, {f.planner} with " + (", ".join(f"{k} = {v}" for k, v in sorted(diff.items()))
+        return f"`{leaf}`: {f.planner} with " + (", ".join(f"{k} = {v}" for k, v in sorted(diff.items()))
                                                  or "the config of its own folder")
 
     def _groups(self, envs, metrics, with_paper: bool) -> list[tuple[str, list[str]]]:
