@@ -5,11 +5,13 @@
 #   floors       random_heading, head_to_estimate            -> results/<env>/<planner>/
 #   action set   infotaxis / entrotaxis with 8 and 16 headings -> results/<env>/<planner>__h8, __h16
 #   legacy grid  infotaxis / entrotaxis, the public code's reading grid -> results/<env>/<planner>__legacy_grid
+#   source rules the checkpoints of mvg_rddpg park_env and agdc shi_env (trained under their public code's own
+#                rules; scored under the clip rule they trained with) -> results/<env>/<agent>__<variant>-<profile>[-seedN]
 #   stop rule    the main planners, the floors, the legacy grid, 8/16 headings and the CIG-RL checkpoints under
 #                the looser stop rule position std < 1 m     -> results/stop_1m/<env>/<planner>[__<label>]/
 #
 # Each block is a list of `ste-bench run` commands; rerunning resumes, and finished runs write nothing.
-# Usage: scripts/evaluate_table_rows.sh [floors|headings|legacy|stop|all]   (default all)
+# Usage: scripts/evaluate_table_rows.sh [floors|headings|legacy|source|stop|all]   (default all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-.venv/bin}
@@ -34,6 +36,14 @@ if [[ $WHAT == legacy || $WHAT == all ]]; then
   for env in $ENVS; do
     for planner in infotaxis entrotaxis; do
       run --agent "$planner" --env "$env" --config reading_grid=legacy --variant legacy_grid
+    done
+  done
+fi
+if [[ $WHAT == source || $WHAT == all ]]; then
+  for env in $ENVS; do
+    for ckpt in results/train/"$env"/mvg_rddpg__park_env/*/ results/train/"$env"/agdc__shi_env/*/; do
+      folder=$(basename "$(dirname "$ckpt")")
+      [[ -f $ckpt/model.zip ]] && run --agent "${folder%%__*}" --env "$env" --checkpoint "$ckpt"
     done
   done
 fi
