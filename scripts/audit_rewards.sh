@@ -23,6 +23,9 @@ for env in env1 env2; do
   jobs_list+=("cig_rl_metres_${env} --agent cig_rl --env $env --set reward.distance_units=metres")
   jobs_list+=("cig_rl_cells200_${env} --agent cig_rl --env $env --set reward.mi_cells=200")
   jobs_list+=("cig_rl_mi_x30_${env} --agent cig_rl --env $env --set reward.information_weight=30")
+  # the variants trained under their public code's own episode rules (clip at the edge, their goal tests)
+  jobs_list+=("mvg_rddpg_park_env_${env} --agent mvg_rddpg --env $env --variant park_env")
+  jobs_list+=("agdc_shi_env_${env} --agent agdc --env $env --variant shi_env")
 done
 running=0
 for job in "${jobs_list[@]}"; do

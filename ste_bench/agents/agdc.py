@@ -2,50 +2,89 @@
 arXiv 2409.09541) on a DQN, a baseline of the CIG-RL paper's Table III (env1: SR 86.4 %, MTD 98.4;
 env2: 82.8 % / 104.3).
 
-Method card.  What the sources say (the CIG-RL paper, Sec. II
-and Table III; the AGDC abstract): a self-feedback module, plugged into DQN, PPO and DDPG, detects the
-goal from the agent's own particle-filter belief and ends the episode itself ("cessation") when the
-parameter std, sqrt(diag Cov(theta)), falls below a threshold zeta; random (epsilon-greedy for the
-DQN) exploration; the CIG-RL paper credits it with "adopt[ing] the convergence of the particle
-filter to effectively determine search termination".  Shi's public environment (GitHub
-Shi-YiWei/Source-Term-Estimation-for-RL) shows a heading action in [-pi, pi] and the reward -1 per
-step, +100 when the spread sqrt(tr Cov(x, y)) < 0.2.  The agent code, zeta, the network sizes and
-the hyperparameters are NOT public.  What we chose, and why:
+Method card.  Sources: the AGDC abstract, the CIG-RL paper (Sec. II, V-A, Table III) and Shi's public
+environment (GitHub Shi-YiWei/Source-Term-Estimation-for-RL, ``STE_Env_discrete/PlumeModelEnv.py``;
+``STE_Env_continous/PlumeModelEnv.py`` is the same env).  A self-feedback module, plugged into DQN,
+PPO and DDPG, detects the goal from the agent's own particle-filter belief and ends the episode itself
+("cessation") when the parameter std sqrt(diag Cov(theta)) falls below a threshold zeta; random
+(epsilon-greedy for the DQN) exploration; the CIG-RL paper credits it with "adopt[ing] the convergence
+of the particle filter to effectively determine search termination".  The agent code, zeta, the
+network sizes and the hyperparameters are NOT public.  Two stored versions of Shi's discrete env file
+differ; "Shi's env" below is the one that matches the continuous env (heading action, threshold 0.2,
+no border penalty); the other is noted where it differs (4 axis moves, 700 particles, threshold 0.4, a
+-50 border penalty).  Which one the paper trained on is not confirmed.  Per aspect: what the sources do
+(**Public**), what this code does (**Ours**), and **Why**.
 
-* **Goal detection and cessation** (``GoalDetector``): the goal is detected when the belief's
-  position spread sqrt(Cov_xx + Cov_yy) (``BeliefView.position_std``, m) is below zeta = 0.2 m, and
-  the planner then returns ``planner.STOP`` (the runner's generic cessation: no move, the estimate of
-  that belief is scored, reason ``"stopped"``).  Why this statistic: it bounds both diagonal stds
-  (each sqrt(Cov_ii) <= sqrt(tr)), so it is the paper's per-parameter test on (x, y) made one number,
-  and it is the spread Shi's environment rewards; q is left out, its std is in mg/s and the scored
-  estimate is (x, y).  Why 0.2 m: Shi's environment treats that spread as the goal, and it is twice
-  the runner's own stop rule (sqrt(tr) < 0.1 m), so AGDC ends a search when its belief is "good
-  enough" by its own criterion, before the runner's rule would (the runner's rule still applies
-  first at every decision, as for every planner).  The detector is a rule, not a learned output:
-  the paper describes the module as a threshold test that generates the cessation signal, plugged
-  into three learners unchanged, which a fourth output of a Q-network would not be.  ``zeta_<x>``
-  varies it; ``no_cessation`` (zeta = 0) is the DQN without the module.
-* **Training**: the same detector ends training episodes (``STEEnv(cessation=...)``, checked where
-  the runner would ask the planner next), so the DQN learns the search whose end the module decides.
-* **Reward** (``shi_reward``): Shi's, as far as the public environment shows it: -1 per step (a move
-  or a refused move out of the area: both spend a step), +100 instead at the step whose belief
-  reaches the goal (the detector fires, or the runner's stricter rule, which implies it).  The reward
-  sees no truth (a self-feedback signal: the point of the method); the training log's ``success``
-  still scores the estimate against the truth (3 m).  ``cig_reward`` uses the shared CIG-RL reward
-  instead (``common/rewards.py``, as PC-DQN), for a comparison of methods rather than rewards.
+* **State**
+    - **Public**: Shi's env observes the agent's position (x, y, z) only (the other version adds the
+      current reading), with the source and the start fixed in the env; the paper's state is not public.
+    - **Ours** (``encoder="mean_std"``): the belief's weighted mean and std of (x, y, q), normalised,
+      and the agent position (8 inputs).
+    - **Why**: our source is drawn anew each episode (TRAIN branch), so a position alone cannot tell a
+      policy where the source is; the mean and std are the moments the goal detector reads, so the policy sees
+      how far the belief is from its goal.
+* **Actions**
+    - **Public**: Shi's env: a heading in [-pi, pi] with a step of 1 (``speed``); the other version: 4
+      axis moves.
+    - **Ours**: ``DiscreteHeadings(8)`` at the suite's fixed 2 m step (``headings_<n>``).
+    - **Why**: a DQN needs a discrete set: the continuous heading discretised as for PC-DQN (its card
+      says why 8); the step is every planner's.
+* **Reward**
+    - **Public** (Shi's env): -1 per step, +100 instead at the step whose spread passes the goal test;
+      it sees no truth.  A move clipped at the edge pays nothing more (the other version: -50).
+    - **Ours** (``shi_reward``, the default): -1 per step (a move, a refused or a clipped move: each
+      spends a step), +100 instead at the step whose belief reaches the goal (the detector fires, or
+      the runner's stricter rule, which implies it).  The training log's ``success`` still scores the
+      estimate against the truth (3 m).  ``cig_reward``: the shared CIG-RL reward (``common/rewards.py``,
+      as PC-DQN).
+    - **Why**: Shi's, as far as the public env shows it; a reward without the truth is a self-feedback
+      signal, the point of the method.  ``cig_reward`` compares methods rather than rewards.
+* **Goal test** (the method: ``GoalDetector``, goal detection and cessation)
+    - **Public**: the paper: the parameter std sqrt(diag Cov(theta)) below zeta (not public).  Shi's
+      env: sqrt(tr Cov(x, y)) < 0.2 in its length units, whose step is 1 (the other version: 0.4), the
+      covariance of a resampled copy of the particles; the episode ends there or at the step limit,
+      with no accuracy test.
+    - **Ours**: the goal is detected when ``BeliefView.position_std`` = sqrt(Cov_xx + Cov_yy) (weighted,
+      m) is below zeta = 0.2 m; the planner then returns ``planner.STOP`` (the runner's cessation: no
+      move, the estimate of that belief scored, reason ``"stopped"``; success within 1 m).  The runner's
+      own rule (sqrt(tr) < 0.1 m, ``converged``) still comes first at every decision.  The same
+      detector ends training episodes (``STEEnv(cessation=...)``, checked where the runner would ask the
+      planner next), so training ends at the first step with a spread below 0.2 m or at the step limit:
+      Shi's end of an episode.  ``zeta_<x>`` varies it; ``no_cessation`` (zeta = 0) is the DQN alone.
+    - **Why**: the statistic bounds both diagonal stds (each sqrt(Cov_ii) <= sqrt(tr)), so it is the
+      paper's per-parameter test on (x, y) made one number, and it is Shi's spread; q is left out (its
+      std is in mg/s and the scored estimate is (x, y)).  0.2 m is Shi's threshold and twice the
+      runner's, so AGDC stops when its belief is "good enough" by its own criterion, before the runner
+      would.  A rule, not a learned output: the paper's module is a threshold test plugged into three
+      learners unchanged, which a fourth output of a Q-network would not be.
+* **Boundary rule**
+    - **Public**: Shi's env clips the position at the edge and the move counts, with no penalty (the
+      other version: -50); the episode goes on.
+    - **Ours**: the suite's by default: in training the move is refused (the agent stays, senses
+      again, pays its -1 step reward) and the episode goes on; in evaluation the runner ends the
+      episode as a failure (``out_of_area``).  ``shi_env`` (``env_rules.boundary = "clip"``,
+      ``common/env_rules.py``) is Shi's rule: the position clipped at the edge, the move counting, -1
+      the only cost (Shi's reward replaces the env's, so its -5 never shows), in training and in
+      evaluation (a checkpoint trained under clip is scored under clip).
+    - **Why**: the default keeps AGDC's rows on the rule of the other learned rows of Table III
+      (``pc_dqn.py`` says why training refuses and evaluation ends); ``shi_env`` measures what Shi's
+      rule changes.  Under Shi's reward a refused and a clipped move cost the same; what differs is
+      whether the agent slides along the edge.
+* **Exploration**
+    - **Public**: random exploration (the CIG-RL paper, Sec. I-II); the schedule is not public.
+    - **Ours**: SB3's DQN: uniform random actions for the profile's warm-up (5,000 env steps at
+      ``short``), epsilon linear from 1.0 to 0.05 over the first 10 % of the training steps (about the
+      first 50 episodes at ``short``), 0.05 after; greedy in evaluation (the detector still stops).
+    - **Why**: SB3's defaults, as for PC-DQN: the schedule is unknown.
 * **Learner**: stable-baselines3's DQN with PC-DQN's settings (FC 256 -> 64, the CIG-RL Table II
   size, so the learned baselines differ in method rather than capacity; lr 1e-4, a gradient step
-  every 4 env steps, target copy every 1,000 env steps, epsilon 1 -> 0.05 over the first 10 % of
-  training: the random exploration the paper names).  Why DQN: the first of the paper's three
-  learners, and the one the CIG-RL paper's comparison names with random exploration.
-* **Actions**: ``DiscreteHeadings(8)`` (Shi's continuous heading discretised for the DQN, as for
-  PC-DQN; ``headings_<n>``).
-* **State** (``encoder="mean_std"``): the belief's weighted mean and std of (x, y, q), normalised,
-  and the agent position (8 inputs): the moments the module reads, so the policy sees how far the
-  belief is from its goal; AGDC's own state is not public.
+  every 4 env steps, target copy every 1,000 env steps, the epsilon schedule above: the random
+  exploration the paper names).  Why DQN: the first of the paper's three learners, and the one the
+  CIG-RL paper's comparison names with random exploration.
 
 Variants: ``default``; ``no_cessation`` (zeta 0: never stops itself); ``cig_reward`` (the shared
-CIG-RL extrinsic reward); ``zeta_<x>`` (m); ``headings_<n>``; composable with ``+``.
+CIG-RL extrinsic reward); ``shi_env`` (Shi's boundary rule: clip, no penalty); ``zeta_<x>`` (m);
+``headings_<n>``; composable with ``+``.
 """
 
 from __future__ import annotations

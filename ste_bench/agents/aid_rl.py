@@ -2,43 +2,76 @@
 2023, doi 10.1016/j.neucom.2023.126281), a baseline of the CIG-RL paper's Table III (env1: SR 73.9 %,
 MTD 120.4; env2: 63.4 % / 138.2).
 
-Method card.  What the sources say (the CIG-RL paper, Sec. II
-and Table III): Q-learning whose exploration is Entrotaxis in place of epsilon-random actions, with a
+Method card.  Sources (no public code): the paper's outline and the CIG-RL paper (Sec. II, V-A,
+Table III): Q-learning whose exploration is Entrotaxis in place of epsilon-random actions, with a
 greedy exploitation drive toward high-concentration readings; a particle filter for the estimate.  The
 CIG-RL paper: it "combines greedy exploitation toward high-concentration regions with
 information-directed exploration", and "its concentration-based exploitation can make the policy
 vulnerable to spurious high-concentration measurements in highly noisy environments".  The formulas,
-the state, the action count and the hyperparameters are NOT public.  What we chose, and why:
+the state, the action count, the episode rules and the hyperparameters are NOT public.  Per aspect:
+what the sources do (**Public**), what this code does (**Ours**), and **Why**.
 
-* **Learner**: stable-baselines3's DQN (``EntrotaxisDQN``, a subclass that changes only how an
-  exploratory action is chosen).  Why a DQN for "Q-learning": the state is a continuous belief, so
-  tabular Q-learning does not apply; DQN is Q-learning with a function approximator (the same
-  Bellman target, greedy exploitation), and with PC-DQN's and AGDC's settings (FC 256 -> 64, lr 1e-4,
-  a gradient step every 4 env steps, target copy every 1,000 env steps) the three DQN baselines
-  differ only in method.
-* **Exploration** (the method): where SB3's DQN takes a uniform random action (every warm-up step,
-  and with probability epsilon, 1 -> 0.05 over the first 10 % of training, afterwards), AID-RL takes
-  the Entrotaxis action: the heading whose next reading has the largest predictive entropy H(Z)
-  under the belief (Hutchinson et al. 2018).  It reuses the suite's Entrotaxis planner
-  (``baselines/entrotaxis.py``: H(Z) on the decision's reading grid, ``belief/information.py``) and
-  its candidate rule (``baselines/greedy.py``: the same n headings as the DQN's actions, 2 pi k / n,
-  moves out of the area excluded, ties broken by a seeded rng), on the training env's current belief
-  (``STEEnv.planner_observation``).  ``uniform_explore`` restores the random action (the ablation of
-  the exploration).  Evaluation is the greedy Q action (no exploration), as for every DQN here.
-* **Drive toward high readings** (``HighReadingDrive``): a reward of ``drive`` = 0.5 on each step
-  whose reading exceeds every earlier reading of the episode, added to the shared extrinsic reward.
-  Why this form: a new-maximum bonus is the concentration-seeking reward of the same literature
-  (MVG-RDDPG's +0.1), it is what a greedy Q-learner exploits by moving up the concentration, and it
-  responds to a spurious noisy spike exactly as the CIG-RL paper says AID-RL does.  Why 0.5: of the
-  size of one step of the shared reward (0.2-0.9 for the weighted distance term, 0.05-0.10 nats for
-  I), so the drive shapes the policy, and well below the +10 of a successful convergence, so it
-  never outweighs finishing.  ``drive_<x>`` varies it, ``no_drive`` removes it.
-* **Reward** otherwise: the shared CIG-RL extrinsic reward (``common/rewards.py``, as PC-DQN), the
-  paper's being unknown, so the learned baselines differ in method rather than in reward.
-* **Actions**: ``DiscreteHeadings(8)`` (``headings_<n>``); Entrotaxis scores the same headings.
-* **State** (``encoder="gmm"``): CIG-RL's GMM belief state (3 components of (x, y, q), the particle
-  mean, the agent position; 26 inputs): AID-RL's state is not public, and the modes of the belief
-  are where its information-directed exploration and its concentration drive send the agent.
+* **State**
+    - **Public**: not public.
+    - **Ours** (``encoder="gmm"``): CIG-RL's GMM belief state (3 components of (x, y, q), the particle
+      mean, the agent position; 26 inputs).
+    - **Why**: the modes of the belief are where its information-directed exploration and its
+      concentration drive send the agent, and with CIG-RL's state the two differ in exploration and
+      reward rather than in what the policy sees.
+* **Actions**
+    - **Public**: not public (Q-learning: a discrete set).
+    - **Ours**: ``DiscreteHeadings(8)`` at the env's fixed 2 m step (``headings_<n>``); Entrotaxis
+      scores the same headings.
+    - **Why**: 8 as for PC-DQN (its card says why); one set for the Q-network and the explorer, so
+      every exploratory action is one the Q-network learns a value for.
+* **Reward**
+    - **Public**: a greedy drive toward high-concentration readings; the formula is not public.
+    - **Ours**: the shared CIG-RL extrinsic reward (``common/rewards.py``, as PC-DQN: I(p_{t+1}) minus
+      the variance-weighted distance, +10 on a successful convergence, -5 for a move out of the area)
+      plus the drive (``HighReadingDrive``): ``drive`` = 0.5 on each step whose reading exceeds every
+      earlier reading of the episode.  ``drive_<x>`` varies it, ``no_drive`` removes it.
+    - **Why**: the shared reward, the paper's being unknown, so the learned baselines differ in method.
+      A new-maximum bonus is the concentration-seeking reward of the same literature (MVG-RDDPG's
+      +0.1), what a greedy Q-learner exploits by moving up the concentration, and it responds to a
+      spurious noisy spike exactly as the CIG-RL paper says AID-RL does.  0.5 is of the size of one
+      step of the shared reward (0.2-0.9 for the weighted distance term, 0.05-0.10 nats for I), so it
+      shapes the policy, and well below the +10 of a success, so it never outweighs finishing.
+* **Goal test**
+    - **Public**: not public; the CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps
+      or a particle-filter std below 0.1, success within 3 m in training and 1 m in evaluation.
+    - **Ours**: none of its own.  Training: the env's rule (sqrt(tr Cov(x, y)) < 0.1 m, +10 within
+      the 3 m training radius; or 300 steps).  Evaluation: the runner's (``converged``, success within
+      1 m).
+    - **Why**: the paper's rules, read as PC-DQN's card says; one rule for every row of a table.
+* **Boundary rule**
+    - **Public**: not public.
+    - **Ours**: the suite's: in training a move out of the area is refused (the agent stays, senses
+      again, gets -5) and the episode goes on; in evaluation the runner ends the episode as a failure
+      (``out_of_area``).  Entrotaxis's exploratory actions exclude such moves (a uniform action when
+      every move would leave), so only a greedy Q action meets the rule.  ``env_rules.boundary =
+      "clip"`` (``common/env_rules.py``) clips at the edge instead, in training and evaluation alike; no
+      AID-RL variant sets it.
+    - **Why**: as PC-DQN's (``pc_dqn.py``): a terminating training rule teaches leaving as an escape;
+      in evaluation the rule is every planner's.
+* **Exploration** (the method)
+    - **Public**: Entrotaxis in place of epsilon-random actions; when to explore is not public.
+    - **Ours** (``EntrotaxisDQN``, SB3's DQN changed only in how an exploratory action is chosen):
+      where SB3 takes a uniform random action (every warm-up step, 5,000 env steps at ``short``, and
+      afterwards with probability epsilon, 1 -> 0.05 over the first 10 % of training, about the first
+      50 episodes at ``short``), AID-RL takes the Entrotaxis action: the heading whose next reading has
+      the largest predictive entropy H(Z) under the belief (Hutchinson et al. 2018), from the suite's
+      Entrotaxis planner (``baselines/entrotaxis.py``: H(Z) on the decision's reading grid,
+      ``belief/information.py``; the candidate rule of ``baselines/greedy.py``, ties broken by a seeded
+      rng) on the training env's current belief (``STEEnv.planner_observation``).
+      Evaluation is the greedy Q action.  ``uniform_explore`` restores the random action.
+    - **Why**: the method's exploration, on SB3's schedule (when to explore is not public, so the
+      DQN baselines share it); reusing the suite's Entrotaxis makes the explorer the planner that
+      Table III scores.
+* **Learner**: stable-baselines3's DQN (``EntrotaxisDQN`` above).  Why a DQN for "Q-learning": the
+  state is a continuous belief, so tabular Q-learning does not apply; DQN is Q-learning with a function
+  approximator (the same Bellman target, greedy exploitation), and with PC-DQN's and AGDC's settings
+  (FC 256 -> 64, lr 1e-4, a gradient step every 4 env steps, target copy every 1,000 env steps) the
+  three DQN baselines differ only in method.
 
 Variants: ``default``; ``uniform_explore`` (SB3's random exploration); ``no_drive``; ``drive_<x>``;
 ``headings_<n>``; composable with ``+``.

@@ -3,52 +3,80 @@ Oh, "Enhanced reward function design for source term estimation based on deep re
 IEEE Access 13:87777-87792, 2025, doi 10.1109/ACCESS.2025.3569827), the CIG-RL paper's [16] and a
 baseline of its Table III (env1: SR 91.6 %, MTD 95.8 m; env2: 86.0 % / 100.4 m).
 
-Method card.  What the sources say (the paper's abstract; the
-CIG-RL paper, Sec. II, IV-C and Table III): a particle-filter belief; a deep Q-network; the paper
-reviews penalty-, distance-, concentration- and entropy-based rewards and proposes a GMM-variance and
-a GMM information-gain reward, "GMM information gain rewards that reduce current belief uncertainty";
-the CIG-RL paper (Sec. IV-C, "Unlike [16] ...") says it combines the information term with a distance
-term WITHOUT CIG-RL's variance-adaptive weight 1/sqrt(tr Cov).  Same lab as MVG-RDDPG and CIG-RL, so
-very probably the same environment (gym_ste_v2: 60 m area, 2 m steps), discrete headings and GMM
-features.  NOT public: the formulas, the state, the action count, the network and the hyperparameters.
-What we chose, and why:
+Method card.  Sources (no public code): the paper's abstract and the CIG-RL paper (Sec. II, IV-C, V-A
+and Table III): a particle-filter belief; a deep Q-network; the paper reviews penalty-, distance-,
+concentration- and entropy-based rewards and proposes a GMM-variance and a GMM information-gain
+reward, "GMM information gain rewards that reduce current belief uncertainty"; the CIG-RL paper (Sec.
+IV-C, "Unlike [16] ...") says it combines the information term with a distance term WITHOUT CIG-RL's
+variance-adaptive weight 1/sqrt(tr Cov).  Same lab as MVG-RDDPG and CIG-RL, so very probably the same
+environment (gym_ste_v2, 60 m area) with discrete headings and GMM features (not confirmed).  NOT public: the
+formulas, the state, the action count, the episode rules, the network and the hyperparameters.  Per
+aspect: what the sources do (**Public**), what this code does (**Ours**), and **Why**.
 
+* **State**
+    - **Public**: GMM features of the particle belief (the method's name); which ones, not public.
+    - **Ours** (``encoders.GMMBeliefEncoder``, the CIG-RL state of its Eq. 14-15): a weighted GMM with
+      L = 3 components over theta = (x, y, q) by the shared njit EM (``belief/gmm.py``, warm-started, 5
+      iterations), per component mean (3), std (3) and weight, heaviest first; the particle mean; the
+      agent position: 26 inputs in [0, 1].  ``gmm_xy`` fits (x, y) only (the GMM features of the lab's
+      MVG-RDDPG, q left out; 19 inputs).
+    - **Why**: the lab's next paper (CIG-RL) feeds this one, so the two differ in learner and reward,
+      not in state.
+* **Actions**
+    - **Public**: discrete headings (a DQN); the count is not public.
+    - **Ours**: ``DiscreteHeadings(8)``, headings 2 pi k / 8 (k = 0..7: east, north-east, north, ...,
+      counter-clockwise from +x), the env's fixed 2 m step.  ``headings_<n>`` varies it.
+    - **Why**: the lab's own discrete planners (gym_ste_v2's Infotaxis / Entrotaxis) offer 4, 8 or 16;
+      8 keeps every straight-line approach within 22.5 degrees of a heading (4 would make an off-axis
+      approach a staircase, up to sqrt 2 longer) and is PC-DQN's choice.
+* **Reward**
+    - **Public**: a GMM information-gain reward and a distance term without the variance weight;
+      formulas not public.
+    - **Ours** (``common/rewards.py``, Eq. 19-20 of CIG-RL with two options set): ``r_step = IG_t - d_t``
+      with IG_t = H(g_t) - H(g_{t+1}) (``information_kind="gmm_ig"``), the realised drop of the entropy
+      of the belief's GMM over the step's reading, H(g) = -sum_i w_i log g(u_i) over the weighted
+      particles (nats; the fits are the state encoder's, so no second EM and no MI grid), and
+      d_t = |p_{t+1} - p_hat_{t+1}| in normalised coordinates with weight 1 (``variance_adaptive=False``);
+      +10 on a successful convergence, -5 for a move out of the area (Boundary rule).  The paper's
+      GMM-variance reward is not reconstructed (Table III's row is the IG one).
+    - **Why**: "rewards that reduce current belief uncertainty" is the entropy drop the reading caused;
+      its expectation over the reading is the mutual information of CIG-RL's Eq. 16 (for exact
+      entropies), so it is a one-reading sample of that term and the Q-learning averages it.  The
+      GMM's entropy, because the name says the gain is measured on the GMM; the plug-in estimate over
+      the particles treats well-separated and overlapping components alike, where the closed-form
+      upper bound counts an overlap twice.  Bias: the warm-started EM may still be converging, so part
+      of a step's gain can be EM progress; the terms telescope to H(g_0) - H(g_T) over an episode, so
+      the lag moves reward between steps rather than adding to it.
+* **Goal test**
+    - **Public**: not public; the CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps
+      or a particle-filter std below 0.1, success within 3 m in training and 1 m in evaluation.
+    - **Ours**: none of its own.  Training: the env's rule (sqrt(tr Cov(x, y)) < 0.1 m, +10 within
+      the 3 m training radius; or 300 steps).  Evaluation: the runner's (``converged``, success within
+      1 m).
+    - **Why**: the paper's rules, read as PC-DQN's card says; one rule for every row of a table.
+* **Boundary rule**
+    - **Public**: not public (if it is the lab's gym_ste_v2, not confirmed: the position clipped at the
+      edge with no penalty, as in MVG-RDDPG's env).
+    - **Ours**: the suite's: in training a move out of the area is refused (the agent stays, senses
+      again, gets -5) and the episode goes on; in evaluation the runner ends the episode as a failure
+      (``out_of_area``).  ``env_rules.boundary = "clip"`` (``common/env_rules.py``) clips at the edge
+      instead, in training and evaluation alike; no GMM IG-RL variant sets it.
+    - **Why**: as PC-DQN's (``pc_dqn.py``): a terminating training rule teaches leaving as an escape;
+      in evaluation the rule is every planner's.
+* **Exploration**
+    - **Public**: not public; the CIG-RL paper (Sec. II) says it relies "primarily on uncertainty
+      reduction without an effective exploration".
+    - **Ours**: SB3's DQN: uniform random actions for the profile's warm-up (5,000 env steps at
+      ``short``), epsilon linear from 1.0 to 0.05 over the first 10 % of the training steps (about the
+      first 50 episodes at ``short``), 0.05 after; greedy in evaluation.
+    - **Why**: SB3's defaults, as for PC-DQN; the information-gain reward, not the exploration, is
+      the method.
 * **Learner**: stable-baselines3's DQN with PC-DQN's settings (``common/dqn.py``): FC 256 -> 64 (the
   CIG-RL Table II size), lr 1e-4, one gradient step every 4 env steps, target copy every 1,000 env
-  steps, epsilon 1.0 -> 0.05 over the first 10 % of training; buffer, batch and warm-up from the
-  training profile.  Why: none is public, and one DQN setting for the two DQN baselines makes their
-  comparison one of state and reward.
-* **Actions**: ``DiscreteHeadings(8)``, headings 2 pi k / 8 (k = 0..7: east, north-east, north, ...,
-  counter-clockwise from +x), the env's fixed 2 m step.  Why 8: the count is not public; the lab's
-  own discrete planners (gym_ste_v2's Infotaxis / Entrotaxis) offer 4, 8 or 16; 8 keeps every
-  straight-line approach within 22.5 degrees of a heading (4 would make an off-axis approach a
-  staircase, up to sqrt 2 longer) and is PC-DQN's choice.  ``headings_<n>`` varies it.
-* **State** (``encoders.GMMBeliefEncoder``, the CIG-RL state of its Eq. 14-15): a weighted GMM with
-  L = 3 components over theta = (x, y, q) by the shared njit EM (``belief/gmm.py``, warm-started, 5
-  iterations), per component mean (3), std (3) and weight, heaviest first; the particle mean; the
-  agent position: 26 inputs in [0, 1].  Why: the paper's features are not public; its lab's next
-  paper (CIG-RL) feeds this one, so the two differ in learner and reward, not in state.
-  ``gmm_xy`` fits (x, y) only (the GMM features of the lab's MVG-RDDPG, q left out; 19 inputs).
-* **Reward** (``common/rewards.py``, Eq. 19-20 of CIG-RL with two options set):
-  ``r_step = IG_t - d_t`` with
-  IG_t = H(g_t) - H(g_{t+1}) (``information_kind="gmm_ig"``): the realised drop of the entropy of the
-  belief's GMM over the step's reading, H(g) = -sum_i w_i log g(u_i) over the weighted particles
-  (nats; the fits are the state encoder's, so it costs no second EM and no MI grid); and
-  d_t = |p_{t+1} - p_hat_{t+1}| in normalised coordinates with weight 1 (``variance_adaptive=False``,
-  what CIG-RL's Sec. IV-C says GMM IG-RL lacks); +10 on a successful convergence, -5 for a move out
-  of the area (refused, the episode goes on), as for every learned agent here.  Why a realised gain:
-  "rewards that reduce current belief uncertainty" is the entropy drop the reading caused; its
-  expectation over the reading is the mutual information of CIG-RL's Eq. 16 (for exact entropies),
-  so it is a one-reading sample of that term and the Q-learning averages it.  Why the GMM's entropy:
-  the GMM is what the paper's name says the gain is measured on; the plug-in estimate over the
-  particles (the kernel's own log-likelihood) treats well-separated and overlapping components
-  alike, where the closed-form upper bound counts an overlap twice.  Bias: the warm-started EM may
-  still be converging on a slowly changing belief, so part of a step's gain can be EM progress; the
-  terms telescope to H(g_0) - H(g_T) over an episode, so the lag moves reward between steps rather
-  than adding to it.
-  The GMM-variance reward of the paper is not reconstructed (Table III's row is the IG one).
-* **Training**: the shared loop (TRAIN-branch scenarios, the env's stop rule, 3 m training success
-  radius), like every learned agent.
+  steps, the epsilon schedule above; buffer, batch and warm-up from the training profile.  Why: none is
+  public, and one DQN setting for the DQN baselines makes their comparison one of state and reward.
+* **Training**: the shared loop (TRAIN-branch scenarios, the env's rules above), like every learned
+  agent.
 
 Variants: ``default``; ``mi`` (the expected MI of CIG-RL's Eq. 16 over the particle belief in place of
 the GMM gain: CIG-RL's ``wo_pf_variance`` reward on this DQN); ``variance_adaptive`` (CIG-RL's weight

@@ -2,43 +2,83 @@
 2022, doi 10.1016/j.ins.2021.12.041), a baseline of the CIG-RL paper's Table III (env1: SR 82.3 %,
 MTD 100.5; env2: 78.5 % / 112.4).
 
-Method card.  What the sources say (the CIG-RL paper, Sec. II
-and Table III): a belief MDP with a particle-filter belief; DBSCAN clusters of the particles give the
+Method card.  Sources: the paper's abstract (no public code) and the CIG-RL paper (Sec. II, V-A,
+Table III): a belief MDP with a particle-filter belief; DBSCAN clusters of the particles give the
 policy's features; a DQN policy; random (epsilon-greedy) exploration; >99.6 % success in the paper's
-own settings.  The action count, the exact features, the reward and the hyperparameters are NOT
-public.  What we chose, and why:
+own settings.  The action count, the exact features, the reward, the episode rules and the
+hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), what this code does
+(**Ours**), and **Why**.
 
+* **State**
+    - **Public**: DBSCAN clusters of the particles are the features; which features, not public.
+    - **Ours** (``encoders.DBSCANEncoder``, ``encoder="dbscan"``): DBSCAN of the particles' normalised
+      (x, y) with sample weights N w_i, eps = 0.05 of the area (3 m on env1), min_samples = 30; for the
+      K = 3 heaviest clusters the weighted centroid (x, y), the spread sqrt(var x + var y) on a log
+      scale and the weight share, then the number of clusters / 10 and the noise share, zero-padded:
+      14 belief values + the agent position = 16 inputs in [0, 1].  The kernel (``belief/dbscan.py``)
+      gives scikit-learn's labels, at ~30x its speed.
+    - **Why**: the weights make a particle count by its posterior weight (plain DBSCAN just after a
+      resampling); with min_samples 30 a flat 2000-particle prior is noise and a region twice as dense
+      is a cluster; per cluster, where it is, how wide and how heavy is what the policy needs to
+      choose between modes.
+* **Actions**
+    - **Public**: a DQN, so a discrete set; the count is not public.
+    - **Ours**: ``DiscreteHeadings(8)``, headings 2 pi k / 8 (the four axes and the diagonals), the
+      env's fixed 2 m step.  ``headings_<n>`` varies it.
+    - **Why**: 4 headings would make every approach off an axis a staircase (up to sqrt 2 more steps
+      to the estimate), 8 keep any straight-line approach within 22.5 degrees of a heading, and more
+      would grow the Q-head without a clear gain for a 2 m step.
+* **Reward**
+    - **Public**: not public.
+    - **Ours**: the shared CIG-RL extrinsic reward (``common/rewards.py``): I(p_{t+1}) minus the
+      variance-weighted distance to the estimate, +10 on a successful convergence, -5 for a move out
+      of the area (Boundary rule).  ``info_only`` drops the distance term.
+    - **Why**: one shared reward makes the Table III comparison one of methods (belief features,
+      learner, exploration) rather than of rewards; its information term is what information-driven
+      DRL planners reward, and its distance term, with the success bonus, is the step cost that ends
+      the search.
+* **Goal test**
+    - **Public**: not public.  The CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps
+      or when the particle filter's std falls below 0.1, success within 3 m in training and 1 m in
+      evaluation.
+    - **Ours**: no goal test of its own.  Training: the env ends an episode when sqrt(tr Cov(x, y))
+      < 0.1 m (the preset's ``position_std_m`` rule), +10 when the estimate is then within the
+      training success radius (3 m), or at 300 steps.  Evaluation: the runner's rule ("converged"),
+      success = estimate within 1 m.
+    - **Why**: the paper's rules, with its unitless std read in metres (``docs/conventions.md``,
+      section 1: the only reading consistent with its SR); one rule for every row of a table.
+* **Boundary rule**
+    - **Public**: not public (the CIG-RL paper's Eq. 20 pays -5 "outside search boundary" and does not
+      say whether the move is made or the episode ends).
+    - **Ours**: the suite's (``EnvSpec.boundary = "suite"``): in training the move is refused (the
+      agent stays, senses again, gets -5) and the episode goes on; in evaluation the runner ends the
+      episode as a failure (``out_of_area``).  ``env_rules.boundary = "clip"`` (``common/env_rules.py``)
+      clips the position at the edge and the move counts (still -5 in training, unless the reward's
+      ``out_of_area_penalty`` is 0), in training and evaluation alike; no PC-DQN variant sets it.
+    - **Why**: ending the training episode there made leaving an escape from the negative step
+      rewards (our first training with that rule learned to leave within ~6 steps;
+      ``common/rewards.py``); in evaluation a planner that leaves has abandoned the search, and the
+      rule is every planner's.
+* **Exploration**
+    - **Public**: random, epsilon-greedy; the schedule is not public.
+    - **Ours**: SB3's DQN: uniform random actions for the profile's warm-up (``learning_starts``,
+      5,000 env steps at ``short``), epsilon linear from 1.0 to 0.05 over the first 10 % of the training
+      steps (SB3's ``exploration_fraction``), 0.05 after; greedy in evaluation.  At ``short``
+      (150,000 env steps) 10 % is about the first 50 episodes.
+    - **Why**: SB3's defaults, the schedule being unknown; a fraction of the budget gives every
+      profile the same share (absolute schedules are not implemented).
 * **Learner**: stable-baselines3's DQN (an online and a target network with a hard target update, Huber
   loss, epsilon-greedy; ``common/dqn.py``, the setting of all four DQN baselines).  Its target is the
   plain max over the target network, not Double DQN's (the online network choosing the action); PC-DQN's
   paper says "DQN" and gives no more, so plain DQN it is.
   Network FC 256 -> 64, the CIG-RL Table II size, so the learned baselines differ in method rather
   than in capacity.  Not public, SB3's defaults kept: lr 1e-4, one gradient step every 4 env steps,
-  Huber loss, gradient clip 10, epsilon from 1.0 to 0.05 over the first 10 % of the training steps.
+  Huber loss, gradient clip 10, the epsilon schedule above.
   One change from SB3: the target network is copied every 1,000 env steps, not 10,000 (a default
   for Atari's 10M steps; the ``short`` profile's 150,000 steps would copy it only 15 times).
   Buffer, batch and warm-up come from the training profile, as for every agent.
-* **Actions**: ``DiscreteHeadings(8)``, headings 2 pi k / 8 (the four axes and the diagonals), the
-  env's fixed 2 m step.  Why 8: the count is not public; 4 headings would make every approach off
-  an axis a staircase (up to sqrt 2 more steps to the estimate), 8 keep any straight-line approach
-  within 22.5 degrees of a heading, and more would grow the Q-head without a clear gain for a 2 m
-  step.  ``headings_<n>`` varies it.
-* **State** (``encoders.DBSCANEncoder``, ``encoder="dbscan"``): DBSCAN of the particles' normalised
-  (x, y) with sample weights N w_i (so a particle counts by its posterior weight; plain DBSCAN just
-  after a resampling), eps = 0.05 of the area (3 m on env1) and min_samples = 30 (a flat 2000-particle
-  prior is noise, a region twice as dense is a cluster); for the K = 3 heaviest clusters the weighted
-  centroid (x, y), the spread sqrt(var x + var y) on a log scale and the weight share, then the number
-  of clusters / 10 and the noise share, zero-padded: 14 belief values + the agent position = 16
-  inputs in [0, 1].  The kernel (``belief/dbscan.py``) gives scikit-learn's labels, at ~30x its speed.
-* **Reward**: the same extrinsic reward as CIG-RL (``common/rewards.py``: I(p_{t+1}) minus the
-  variance-weighted distance to the estimate, +10 on a successful convergence, -5 for a move out of
-  the area, which is refused).  Why: the paper's reward is not public, and one shared reward makes
-  the Table III comparison one of methods (belief features, learner, exploration) rather than of
-  rewards; its information term is what information-driven DRL planners reward, and its distance
-  term, with the success bonus, is the step cost that ends the search.  ``info_only`` drops the
-  distance term.
-* **Training**: the shared loop (TRAIN-branch scenarios, the env's stop rule, 3 m training success
-  radius), like every learned agent.
+* **Training**: the shared loop (TRAIN-branch scenarios, the env's rules above), like every learned
+  agent.
 
 Variants: ``default``; ``info_only`` (step reward I(p_{t+1}) alone); ``headings_<n>`` (n headings);
 ``eps_<x>`` (DBSCAN eps, normalised); ``min_samples_<x>``; composable with ``+``.

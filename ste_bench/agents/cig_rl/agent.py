@@ -1,19 +1,67 @@
 """CIG-RL: curiosity-driven information-guided reinforcement learning (the paper, Sec. IV).
 
-Method card (what the paper gives / what we chose):
+Method card.  The source is the paper (Sec. IV, V-A, Tables I-II); there is no public code.  Per
+aspect: what the paper gives (**Public**), what this code does (**Ours**), and **Why**.
 
+* **State**
+    - **Public** (Eq. 14-15): a GMM with L = 3 components over theta = (x, y, q), its means, covariance
+      diagonals and weights, the components "consistently ordered", plus the mean of all particles and
+      the agent position.
+    - **Ours** (``common/encoders.py``, ``GMMBeliefEncoder``): a weighted GMM fit (warm-started, 5 EM
+      iterations: ours), components ordered by weight, the component stds rather than variances, all
+      normalised to [0, 1] over the area and the q prior: 26 inputs.  The study arms ``log_std``,
+      ``relative`` and ``prev_move`` change or add features (``prev_move`` is NOT the paper's state).
+    - **Why**: stds carry the same information on the scale of the means (a variance of 0.09 looks
+      nearly constant to an MLP); ordering by weight removes label switching between steps.
+* **Actions**
+    - **Public** (Sec. IV-A, V-A): the heading a_t, the step fixed at 2 m; a_t's range is not given.
+    - **Ours**: a in [-1, 1], heading a pi (``ContinuousHeading``), the env's fixed 2 m step.
+    - **Why**: SAC's squashed Gaussian gives [-1, 1], and a pi covers every heading once.
+* **Reward**
+    - **Public** (Eq. 16-20): I(p_{t+1}) - d_t / sqrt(tr Cov(theta_t)) per step, each dimension of
+      theta normalised and the trace clipped at (0.1)^2; +10 on finding the source; -5 outside the
+      search boundary.
+    - **Ours** (``common/rewards.py``): the same; d in normalised units, the distance and the variance
+      taken after the move and the filter update, I before the reading (an expectation over it).
+    - **Why**: ``common/rewards.py`` gives each reading's reasons (d in the normalised units that make
+      d / sqrt(tr) dimensionless; a penalty that depends on the action just taken).
+* **Goal test**
+    - **Public** (Sec. V-A): an episode ends after 300 steps or when "the standard deviation of the
+      particle filter ... falls below 0.1" (no units); success within 3 m in training and within 1 m
+      in evaluation.
+    - **Ours**: training: the env ends an episode when sqrt(tr Cov(x, y)) < 0.1 m (the preset's
+      ``position_std_m``), +10 when the estimate is then within the training success radius (3 m), or
+      at 300 steps; evaluation: the runner's same rule (``converged``), success within 1 m.
+    - **Why**: the metre reading is the only one consistent with the paper's SR
+      (``docs/conventions.md``, section 1).
+* **Boundary rule**
+    - **Public**: Eq. 20 pays -5 "outside search boundary"; whether the move is made or the episode
+      ends is not said, and Sec. V-A names only the step limit and convergence as ends.
+    - **Ours**: the suite's (``EnvSpec.boundary = "suite"``): in training the move is refused (the
+      agent stays, senses again, gets -5) and the episode goes on; in evaluation the runner ends the
+      episode as a failure (``out_of_area``).  ``env_rules.boundary = "clip"`` (``common/env_rules.py``)
+      clips the position at the edge and the move counts (-5 still paid in training), in training and
+      in evaluation alike (a checkpoint trained under clip is scored under clip); no variant sets it.
+      ``out_of_area_ends_episode=True`` (``RewardConfig``) makes the training move terminal instead.
+    - **Why**: our first training with a terminating rule learned to leave within ~6 steps (SR 0 %
+      after 65k env steps on env1 and env2): ending the episode made leaving an escape from the
+      negative step rewards (``common/rewards.py``).  In evaluation a planner that leaves has abandoned
+      the search; the rule is every planner's.
+* **Exploration**
+    - **Public** (Sec. IV-B, IV-D, Table II): SAC's entropy term with automatic tuning, plus curiosity:
+      r_a = L_fwd with weight eta = 5, L_c = (1 - eps) L_fwd + eps L_inv with eps = 0.8, lr 5e-5, r_a
+      computed at update time on the sampled batch, never stored ("decoupled sampling").
+    - **Ours** (``cig_rl/sac.py``, ``cig_rl/curiosity.py``): SB3's SAC with automatic entropy tuning
+      (coefficient from 1.0, target entropy -dim(A) = -1: SB3's, not given), SB3's uniform-random
+      warm-up (the profile's ``learning_starts``, 5,000 env steps at ``short``), and the curiosity
+      module as given; latent size 32 and hidden width 64 are ours (not given).  Evaluation takes the
+      actor's mode (the evaluation option ``action=stochastic`` samples instead).
+    - **Why**: the paper's; where it is silent, SB3's defaults.  ``ent_init<x>`` and ``target_ent_<x>``
+      study the two entropy settings it leaves open (``CIGRLConfig``).
 * **Learner**: SAC (Table II: FC 256 -> 64 for actor and critics, lr 3e-4, buffer 1e6, batch 256,
-  gamma 0.99, automatic entropy tuning), stable-baselines3's, extended in
-  ``cig_rl/sac.py``.  Not given, SB3 defaults kept: tau 0.005, one gradient step per
-  env step, target entropy -dim(A) = -1.
-* **State** (Eq. 14-15): 3-component weighted GMM over (x, y, q) + particle mean + agent position,
-  normalised (``common/encoders.py``; we feed component stds rather than variances).
-* **Action**: heading a * pi, a in [-1, 1]; fixed 2 m step.
-* **Reward** (Eq. 16-20): ``common/rewards.py``; d in normalised units, evaluated after the move.
-* **Curiosity** (Sec. IV-B, IV-D): ``cig_rl/curiosity.py``; eta 5, eps 0.8, lr 5e-5, decoupled
-  sampling; latent size 32 and hidden width 64 are ours (not given).
-* **Training**: scenarios from the TRAIN branch; the env's own stop rule (the evaluation's
-  convergence metric) and the training success radius (3 m).
+  gamma 0.99, automatic entropy tuning), stable-baselines3's, extended in ``cig_rl/sac.py``.  Not
+  given, SB3 defaults kept: tau 0.005, one gradient step per env step, target entropy -dim(A) = -1.
+* **Training**: scenarios from the TRAIN branch; the env's rules above.
 
 Variants (Tables IV-V): ``default``, ``wo_curiosity_active`` (no curiosity, no active reward),
 ``wo_curiosity``, ``wo_active_reward`` (step reward = I(p_{t+1}) only), ``wo_pf_variance`` (distance

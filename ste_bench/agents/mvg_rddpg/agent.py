@@ -2,11 +2,85 @@
 Ladosz, Oh, IEEE RA-L 7(3):8323-8330, 2022), a baseline of the CIG-RL paper's Table III (env1: SR 90.6 %,
 MTD 91.8; env2: 84.0 % / 98.4).
 
-Method card.  The sources (Park's public code, GitHub
-mkpark2017/IROS_RDDPG-STE with the env mkpark2017/gym_ste_v2, read for facts, no code taken) fix most
-details.  What they say, what we chose where they are silent or where our shared simulator differs, and
-why; "ours" marks what is not Park's.
+Method card.  The sources are Park's public code (GitHub mkpark2017/IROS_RDDPG-STE, its run's
+``GMM3_Center_DDPG_GRU/model/2022_02_09_low_noise/.../env_n_net_parameters_train.txt``, and the env
+GitHub mkpark2017/gym_ste_v2, ``gym_ste_v2/envs/pf_cent_gmm_conv/base.py`` over
+``gym_ste_v2/envs/common/ste_pf_base.py``; read for facts, no code taken), which fix most details.
+Per aspect: what Park's code does (**Public**), what this code does (**Ours**; ``park_env`` is the
+variant with Park's episode rules), and **Why**.
 
+* **State**
+    - **Public** (``base.py``, ``_observation``; 28 values, min-max normalised): wind direction and
+      speed (a sensor with +-5 deg, +-0.1 m/s), steps since the last new concentration maximum, the
+      agent position, the last action, the last, the current and the highest reading (over
+      ``conc_max`` = 100), 3 GMM components x (mean x, mean y, var x, var y, weight) of sklearn's
+      ``GaussianMixture`` (20 iterations) on the particles' (x, y), refitted after a resampling (means
+      weighted, variances unweighted over each hard-labelled cluster), and the filter's weighted mean
+      and unweighted variance of x and y.
+    - **Ours** (``MVGEncoder``, 28 values in [0, 1]): the same values, the agent position last (this
+      package's encoder layout).  Where it differs: the GMM is the shared njit weighted EM
+      (``belief/gmm.py`` through ``encoders.fit_belief_gmm(dims="xy")``: q fixed at 0, exactly a 2-D
+      fit; cold start, 20 iterations) with the particle weights, its soft means / variances / weights
+      ordered by weight, refitted when the particle set changed (a resampling moved it) and held in
+      between; the filter's variance weighted; the wind the task's known V, chi (chi wrapped to
+      [-pi, pi) over 2 pi, V over 20 m/s); readings over 100, clipped to [0, 1]; steps since the maximum counted
+      over the readings so far including the current one (0 at a new maximum) over the step limit,
+      the first reading counting (Park's env never compares it); last action 0 (0.5) at the start.
+    - **Why**: Park's state wherever our simulator has the quantity; the weighted fit equals Park's
+      unweighted one right after a resampling, where Park refits; our filter knows the wind (no wind
+      sensor), and our readings can be negative (Gaussian noise, not truncated as in Park's env).
+* **Actions**
+    - **Public**: one value a in [-1, 1], heading a pi, a fixed step ``agent_v * delta_t`` = 4 m
+      (``ste_pf_base.py``, ``_calculate_position``; 4 m/s x 1 s in the run's parameter file).
+    - **Ours**: ``ContinuousHeading`` (heading a pi) at the suite's fixed 2 m step, also under
+      ``park_env``.
+    - **Why**: every planner of a table moves the same step, the CIG-RL paper's 2 m (Sec. V-A).
+* **Reward**
+    - **Public** (``base.py``, ``step``; ``ste_pf_base.py``, ``_step_reward``): +0.1 when a reading
+      exceeds the highest so far, else 0; on convergence +100 when the particle mean is
+      within eps = 8 m of the source, else 0, with no step reward in that step.  The border reward
+      (``_border_reward``, -1) is commented out of that env's ``step``.
+    - **Ours** (``MVGReward``): +0.1 for a reading above every earlier one of the episode and above 0
+      (the highest so far starts at 0, as Park's); on convergence +100 within the training success
+      radius (3 m, every learned agent's), else 0, with no step reward in that step; -1 for a refused
+      move.  ``park_env``: no border reward, +100 within 8 m.
+    - **Why**: Park's reward; the default pays -1 (the value of Park's ``_border_reward``, which his
+      base env pays) because under the suite's rule a refused move would otherwise be free in training
+      while the evaluation runner ends it as a failure.
+* **Goal test**
+    - **Public** (``base.py``, ``step``): convergence when sqrt(var_x / Lx^2 + var_y / Ly^2 + var_q /
+      max_q^2) < ``conv_eps`` = 0.05 (np.var of the particles, unweighted; Lx = Ly = 60 m, max_q = 5000),
+      success when the particle mean is then within eps = 8 m (both as the run's parameter file records
+      them; stored versions of ``ste_pf_base.py`` default to other values); an episode ends at
+      convergence or at 300 steps only.
+    - **Ours**: training, by default, the env's rule (sqrt(tr Cov(x, y)) < 0.1 m, +100 within 3 m);
+      ``park_env``: ``normalised_std`` < 0.05 (the same form over the area and the q prior's width,
+      5000, with the weighted variance) and +100 within 8 m.  Evaluation, under either: the runner's
+      rule (``converged``, success within 1 m), the same for every row.
+    - **Why**: the default is every learned agent's training rule; it is strict for this reward: at
+      ``short`` only 4 (env1) and 2 (env2) of 501 training episodes reached the goal, so +100 was
+      almost never seen.  ``park_env`` trains under Park's looser test (0.05 allows ~3 m of position
+      spread on a 60 m area).
+* **Boundary rule**
+    - **Public** (``ste_pf_base.py``, ``_calculate_position``): the position clipped at the edge, the
+      move counting, no penalty (the border reward commented out), the episode going on.  (The base
+      env's own ``step`` pays -1 and ends the episode there; the GMM env overrides it.)
+    - **Ours**: the suite's by default: in training the move is refused (the agent stays, senses again,
+      gets -1) and the episode goes on; in evaluation the runner ends it as a failure
+      (``out_of_area``).  ``park_env`` (``PARK_ENV``: ``env_rules.boundary = "clip"``,
+      ``common/env_rules.py``; ``out_of_area_penalty`` 0): clipped at the edge, the move counting, no
+      penalty, in training and in evaluation (a checkpoint trained under clip is scored under clip).
+    - **Why**: the default keeps MVG-RDDPG on the rule of the other learned rows of Table III
+      (``pc_dqn.py`` says why training refuses and evaluation ends); ``park_env`` is Park's rule.
+* **Exploration**
+    - **Public** (IROS_RDDPG-STE ``GMM3_Center_DDPG_GRU/learning_rdpg.py`` and
+      ``common/policy_networks.py``): a = mu(s | h) + sigma N(0, 1), wrapped back into [-1, 1] (a
+      heading a pi is periodic), sigma linear from 1 to 0 over the first 10 % of training
+      (``epsilon_rate`` 0.1 of max_episodes x 300 steps), on every step including the warm-up (no
+      uniform-random warm-up).
+    - **Ours**: the same, over the first 10 % of the profile's step budget (at ``short``, 15,000 env
+      steps: about the first 50 episodes); evaluation takes mu (deterministic).
+    - **Why**: Park's rule; a fraction of our budget, which is a fraction of Park's 1e5 episodes.
 * **Learner** (``mvg_rddpg/recurrent.py``; SB3 has no recurrent DDPG, so the sequence replay buffer, the
   GRU actor and critic and the learner are ours, on SB3's ``OffPolicyAlgorithm`` / ``ReplayBuffer`` /
   ``BasePolicy`` and torch's ``nn.GRU``).  Park: actor FC 256 -> FC 64 -> GRU 32 -> tanh; critic the
@@ -23,40 +97,12 @@ why; "ours" marks what is not Park's.
   terminal in the target (SB3's timeout handling; Park treats it as terminal); the warm-up is the
   profile's ``learning_starts`` (Park starts updating once the buffer is full, 1e5 steps); buffer and
   batch are Park's, capped by the profile's (``smoke`` keeps its small ones).
-* **Exploration**: a = mu(s | h) + sigma N(0, 1), wrapped back into [-1, 1] (a heading a pi is
-  periodic; Park's wrap), sigma linear from 1 to 0 over the first 10 % of the training steps (Park:
-  10 % of max_episodes x 300 steps; ours: of the profile's step budget), for every step including the
-  warm-up (Park's rule: no uniform-random warm-up).
-* **Action**: one value a in [-1, 1], heading a pi (``ContinuousHeading``), the env's fixed step.
-* **State** (``MVGEncoder``, 28 values in [0, 1], min-max normalised as Park's): wind direction and
-  speed, steps since the last new concentration maximum, the last action, the last and the current
-  reading, the highest reading before the current one, 3 GMM components x (mean x, mean y, var x, var y,
-  weight) fitted on the particles' (x, y), the filter's weighted mean and variance of x and y, and the
-  agent position. The GMM is refitted only when the particle set changed (a resampling moved it; our
-  filter reweights in between), Park's "refit after resampling", and its features are held between
-  refits. Choices (ours): the GMM is the shared njit weighted EM (``belief/gmm.py`` through
-  ``encoders.fit_belief_gmm(dims="xy")``: q fixed at 0, which adds the same log-density to every
-  component, exactly a 2-D fit; cold start, 20 iterations = sklearn's max_iter in Park's env) over the
-  particles' (x, y), with the particle weights (uniform right after a resampling, so Park's unweighted
-  fit there), its soft means / variances / weights ordered by weight (Park recomputes them from hard
-  labels in sklearn's order); the wind is the task's known V, chi (our filter knows them; Park's sensor
-  adds +-5 deg / +-0.1 m/s), chi wrapped to [-pi, pi) over 2 pi, V over 20 m/s; readings over
-  ``conc_max`` = 100 (Park's normalisation), clipped to [0, 1] (our readings can be negative); steps
-  since the maximum counted over the readings so far including the current one (0 when it is a new
-  maximum) over the episode step limit; the first reading counts (Park's env never compares it); last
-  action 0 (0.5 normalised) at the start; the filter's variance weighted (Park's is unweighted); the
-  agent position last (the encoder layout of this package).
-* **Reward** (Park's): +0.1 when a reading exceeds every earlier one of the episode and 0 (our
-  readings can be negative: Gaussian noise, not truncated as in Park's env), else 0; on
-  convergence +100 when the estimate is within the training success radius (3 m, like every learned
-  agent here; Park's eps is his own), else 0, with no step reward in that step.  A move out of the area
-  is refused (the agent stays and senses again, the training env's rule) with -1, the border reward of
-  Park's base env (``_border_reward``; his GMM env clips the agent to the border with no penalty,
-  a move our evaluation runner ends as ``out_of_area``).
-* **Training**: the shared loop (TRAIN-branch scenarios, the env's stop rule).
+* **Training**: the shared loop (TRAIN-branch scenarios, the env's rules above).
 
 Variants: ``default``; ``wo_gru`` (the GRU replaced by a dense layer of the same width: Park's "without
-GRU" ablation, 86.2 % vs 92.2 % in his runs); ``seq_<n>`` (windows of n steps); composable with ``+``.
+GRU" ablation, 86.2 % vs 92.2 % in his runs); ``park_env`` (Park's episode rules: clip, no border
+reward, convergence at normalised std 0.05, success within 8 m); ``seq_<n>`` (windows of n steps);
+composable with ``+``.
 """
 
 from __future__ import annotations
