@@ -440,8 +440,9 @@ class Builder:
             present = [x for x in fs if x is not None]
             where = ("on the env it is scored on" if all(x.trained_env == x.env for x in present)
                      else "on " + ", ".join(sorted({str(x.trained_env) for x in present})))
-            return (f"`{leaf}`: {f.planner} trained as variant `{f.trained_variant}` ({f.profile}, seed {f.seed}, "
-                    f"{where}), evaluated with {how}")
+            what = _what_variant_is(f.trained_variant)
+            return (f"`{leaf}`: {f.planner} trained as variant `{f.trained_variant}`{what} "
+                    f"({f.profile}, seed {f.seed}, {where}), evaluated with {how}")
         base = next((m for env in envs if (m := self.cat.get(rule, env, f.planner)) is not None), None)
         diff = {k: v for k, v in f.planner_config.items() if base is None or base.planner_config.get(k) != v}
         return f"`{leaf}`: {f.planner} with " + (", ".join(f"{k} = {v}" for k, v in sorted(diff.items()))
@@ -656,6 +657,18 @@ class Builder:
 
 
 # ----------------------------------------------------------------------------- provenance and files
+
+def _what_variant_is(variant: str | None) -> str:
+    """What a training variant is when its name does not say it (the CIG-RL study's supervised arms):
+    " (...)" or ""."""
+    parts = str(variant or "").split("+")
+    if "dagger" in parts:
+        return (" (behaviour cloning of Infotaxis, no critic: the DAgger control of the supervised arm; not the "
+                "paper's method)")
+    if any(p.startswith("imitate") for p in parts):
+        return " (supervised by Infotaxis: not the paper's method)"
+    return ""
+
 
 def _unique(tests: list[_Test]) -> list[_Test]:
     """``tests`` without repeats (a row and reference tested in two tables' cells), first seen first."""

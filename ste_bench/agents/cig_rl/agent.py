@@ -88,6 +88,12 @@ and every committed checkpoint stay what they were, and each is recorded in a ma
 * ``imitate<w>`` (``imitate1``): imitation of Infotaxis (``cig_rl/imitation.py``: Infotaxis labels on
   the learner's own states, an expert warm-up, an auxiliary actor loss of weight w).  **Not the
   paper's method**: a labelled variant that measures how far SAC is from what the state allows.
+  Its rows are "supervised by Infotaxis" in the tables.  Uncapped, SAC's alpha grows without bound
+  under it (2e4-5e4 at 50k env steps, 6e7-9.6e7 at 150k) and the critic diverges (median Q -1.2e9),
+  so the committed ``imitate1+prev_move`` checkpoints are a DAgger clone of Infotaxis, not CIG-RL plus
+  a term; ``alpha_max<x>`` (``alpha_max1``) caps alpha at x (``ent_coef_max``), the repaired arm.
+* ``dagger``: the imitation arm's control: the same labels and expert warm-up, the actor trained by
+  behaviour cloning alone, no critic and no curiosity (``behaviour_cloning``).  Not the paper's method.
 * Any of these (and the ablations) compose with ``+``: ``--variant log_std+relative+reward_x0.1``
   applies each part's overrides in order (deep merge); the name is the folder and results label.
 """
@@ -153,6 +159,11 @@ class CIGRLConfig:
             learner's states, an expert warm-up, an auxiliary actor loss w * mean|Q| * L_imit); 0 is
             off.  NOT the paper's method: a labelled variant that measures how far SAC is from what
             the state allows.
+        ent_coef_max: a cap on SAC's tuned entropy coefficient alpha (``CuriositySAC``); 0 is none.
+            Why: under the imitation term the tuning raises alpha without bound (``sac._cap_ent_coef``).
+        behaviour_cloning: the imitation arm's DAgger control: the same Infotaxis labels on the
+            learner's own states, the actor trained on them alone, no critic (``CuriositySAC``); needs
+            ``imitation_weight`` > 0.
         env_rules: the training env's episode rules where they differ from the env preset's
             (``common/env_rules.py``: the boundary rule, shared with evaluation; a convergence test and
             success radius of training).  Empty (the preset's rules) by default.
@@ -174,10 +185,13 @@ class CIGRLConfig:
     ent_coef_init: float = 1.0
     imitation_weight: float = 0.0
     env_rules: EnvRules = field(default_factory=EnvRules)
+    ent_coef_max: float = 0.0
+    behaviour_cloning: bool = False
 
     #: Fields added after checkpoints were committed: left out of manifests at their default.
     RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("gmm_features", "target_entropy", "ent_coef_init",
-                                                    "imitation_weight", "env_rules")
+                                                    "imitation_weight", "env_rules", "ent_coef_max",
+                                                    "behaviour_cloning")
 
     def __post_init__(self) -> None:
         check_learner_config(self)
@@ -197,6 +211,14 @@ class CIGRLConfig:
             raise ValueError(f"ent_coef_init={self.ent_coef_init!r} must be a finite number > 0")
         if self.imitation_weight < 0:
             raise ValueError(f"imitation_weight={self.imitation_weight!r} must be >= 0 (0 is off)")
+        if not (isinstance(self.ent_coef_max, int | float) and not isinstance(self.ent_coef_max, bool)
+                and math.isfinite(self.ent_coef_max) and self.ent_coef_max >= 0):
+            raise ValueError(f"ent_coef_max={self.ent_coef_max!r} must be a finite number >= 0 (0: no cap)")
+        if not isinstance(self.behaviour_cloning, bool):
+            raise ValueError(f"behaviour_cloning={self.behaviour_cloning!r} must be true or false")
+        if self.behaviour_cloning and not self.imitation_weight > 0:
+            raise ValueError("behaviour_cloning needs the Infotaxis labels of the imitation arm: set "
+                             "imitation_weight > 0 (the dagger variant does)")
 
     def sb3_entropy_args(self) -> dict:
         """``ent_coef`` and ``target_entropy`` for SB3's SAC: ``"auto"`` / ``"auto"`` at the defaults
@@ -239,6 +261,9 @@ class CIGRL(SB3Planner):
         "normalised_r_a": {"curiosity": {"normalise_reward": True}},
         "grad_every2": {"train_freq": 2, "gradient_steps": 1},
         "grad2": {"gradient_steps": 2},
+        # The imitation arm's DAgger control (module docstring): the Infotaxis labels, behaviour cloning,
+        # no critic; curiosity off (its networks would train for nothing).
+        "dagger": {"imitation_weight": 1.0, "behaviour_cloning": True, "curiosity": {"enabled": False}},
     }
     PARAMETRIC_VARIANTS = {
         "eta": ("curiosity", "eta"),
@@ -247,6 +272,7 @@ class CIGRL(SB3Planner):
         "ent_init<x>": ("ent_coef_init",),
         "target_ent": ("target_entropy",),
         "imitate<x>": ("imitation_weight",),
+        "alpha_max<x>": ("ent_coef_max",),
     }
     model_path = "ste_bench.agents.cig_rl.sac:CuriositySAC"
     cfg: CIGRLConfig
@@ -262,6 +288,7 @@ class CIGRL(SB3Planner):
             learning_rate=cfg.learning_rate, buffer_size=profile.buffer_size, batch_size=profile.batch_size,
             learning_starts=profile.learning_starts, gamma=cfg.gamma, tau=cfg.tau, train_freq=cfg.train_freq,
             gradient_steps=cfg.gradient_steps, **cfg.sb3_entropy_args(), imitation_weight=cfg.imitation_weight,
+            ent_coef_max=cfg.ent_coef_max, behaviour_cloning=cfg.behaviour_cloning,
             policy_kwargs={"net_arch": list(cfg.net_arch)}, seed=seed, device="cpu", verbose=0,
         )
 

@@ -97,6 +97,12 @@ class CuriositySAC(SAC):
         curiosity: the module's config (default: CIG-RL's, Table II).
         belief_dim: length of the belief part of an observation (the last 2 values are the position).
         imitation_weight: w of the imitation arm (``cig_rl/imitation.py``); 0 (default) is plain CIG-RL.
+        ent_coef_max: a cap on SAC's tuned entropy coefficient alpha (0, the default: none).  After
+            every step of alpha's optimiser log alpha is clipped to log(ent_coef_max) (a projected
+            gradient step), so alpha never exceeds it (``_cap_ent_coef``).
+        behaviour_cloning: the DAgger control of the imitation arm: the actor is trained on the
+            Infotaxis labels alone (``imitation_loss``), with no critic, no entropy tuning and no
+            curiosity update (``_train_behaviour_cloning``); needs ``imitation_weight`` > 0 (the labels).
         Every other argument goes to ``stable_baselines3.SAC``.
 
     Attributes:
@@ -106,18 +112,32 @@ class CuriositySAC(SAC):
     #: The imitation arm's weight w (``cig_rl/imitation.py``); 0 = off (plain CIG-RL).  A class
     #: attribute too, so a checkpoint saved before the arm existed loads with it off.
     imitation_weight: float = 0.0
+    #: The cap on alpha and the DAgger control (class attributes for the same reason: off in a
+    #: checkpoint saved before they existed; set on the instance only when on).
+    ent_coef_max: float = 0.0
+    behaviour_cloning: bool = False
     #: Classes a file of this model names by module path; loading takes them from here (SB3's
     #: ``custom_objects``, ``SB3Planner.checkpoint_objects``), so a checkpoint outlives a module move.
     checkpoint_classes: ClassVar[dict] = {"replay_buffer_class": CuriosityReplayBuffer}
 
     def __init__(self, policy="MlpPolicy", env=None, *, curiosity: CuriosityConfig | None = None,
-                 belief_dim: int | None = None, imitation_weight: float = 0.0, **kwargs):
+                 belief_dim: int | None = None, imitation_weight: float = 0.0, ent_coef_max: float = 0.0,
+                 behaviour_cloning: bool = False, **kwargs):
         self.curiosity_cfg = curiosity or CuriosityConfig()
         self.belief_dim = belief_dim
         if not (math.isfinite(imitation_weight) and imitation_weight >= 0):
             raise ValueError(f"imitation_weight={imitation_weight!r} must be a finite number >= 0")
-        if imitation_weight > 0:  # set only when on: a default model's saved data is what it was
+        if not (math.isfinite(ent_coef_max) and ent_coef_max >= 0):
+            raise ValueError(f"ent_coef_max={ent_coef_max!r} must be a finite number >= 0 (0: no cap)")
+        if behaviour_cloning and imitation_weight <= 0:
+            raise ValueError("behaviour_cloning needs the Infotaxis labels: set imitation_weight > 0")
+        # Each set only when on: a default model's saved data is what it was.
+        if imitation_weight > 0:
             self.imitation_weight = float(imitation_weight)
+        if ent_coef_max > 0:
+            self.ent_coef_max = float(ent_coef_max)
+        if behaviour_cloning:
+            self.behaviour_cloning = True
         self._expert = None
         kwargs.setdefault("replay_buffer_class", CuriosityReplayBuffer)
         super().__init__(policy, env, **kwargs)
@@ -133,6 +153,10 @@ class CuriositySAC(SAC):
         self.curiosity_optimizer = self._curiosity_trainer.optimizer
         self.curiosity_stats = {"r_a": 0.0, "fwd": 0.0, "inv": 0.0, "batches": 0}
         self._imitation_hook = self.actor.optimizer.register_step_pre_hook(self._imitation_pre_step)
+        self._ent_coef_cap_hook = None
+        if getattr(self, "ent_coef_optimizer", None) is not None:  # alpha is tuned ("auto")
+            self._ent_coef_cap_hook = self.ent_coef_optimizer.register_step_post_hook(self._cap_ent_coef)
+            self._cap_ent_coef(None, (), {})  # an initial alpha above the cap starts at the cap
         self.attach_curiosity()
 
     def attach_curiosity(self) -> None:
@@ -157,8 +181,63 @@ class CuriositySAC(SAC):
         return [*state_dicts, "curiosity", "curiosity_optimizer"], variables
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_curiosity_trainer", "_imitation_hook", "_lean_cache",
-                "_expert"]
+        return [*super()._excluded_save_params(), "_curiosity_trainer", "_imitation_hook", "_ent_coef_cap_hook",
+                "_lean_cache", "_expert"]
+
+    # ---- the training update ---------------------------------------------------------------------
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        """SB3's ``SAC.train``, or the DAgger control's update when ``behaviour_cloning`` is on."""
+        if self.behaviour_cloning:
+            self._train_behaviour_cloning(gradient_steps, batch_size)
+        else:
+            super().train(gradient_steps, batch_size)
+
+    def _train_behaviour_cloning(self, gradient_steps: int, batch_size: int) -> None:
+        """The DAgger control: ``gradient_steps`` Adam steps of the actor on ``imitation_loss`` of its
+        reparameterised draw on minibatches of the learner's own states, against the Infotaxis labels
+        stored with them (``imitation.py``).  No critic, entropy or curiosity update: the buffer is
+        sampled without its hooks, and the actor's imitation pre-hook stays off in this mode."""
+        buf = self.replay_buffer
+        self.policy.set_training_mode(True)
+        self._update_learning_rate([self.actor.optimizer])
+        hook, buf.on_sample = buf.on_sample, None  # curiosity is not trained here
+        try:
+            losses = []
+            for _ in range(gradient_steps):
+                data = buf.sample(batch_size, env=self._vec_normalize_env)
+                labels = th.as_tensor(buf.expert_headings[buf.last_batch_inds], device=self.device)
+                actions_pi, _ = self.actor.action_log_prob(data.observations)
+                loss = imitation_loss(actions_pi, labels)
+                self.actor.optimizer.zero_grad()
+                loss.backward()
+                self.actor.optimizer.step()
+                losses.append(float(loss.detach()))
+        finally:
+            buf.on_sample = hook
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/imitation_loss", float(np.mean(losses)))
+
+    def _cap_ent_coef(self, optimizer, args, kwargs) -> None:
+        """``ent_coef_optimizer``'s step post-hook: log alpha clipped to log(``ent_coef_max``) when a cap
+        is set, so the alpha of every later loss is at most the cap.  Why a cap: with the imitation
+        term on, the actor's entropy stays below SAC's target, so the tuning raises alpha without
+        bound (2e4-5e4 after 50k steps, 6e7-9.6e7 after 150k in the uncapped runs), the entropy bonus
+        swamps the per-step rewards in Q, and the term's weight (w mean|Q|) grows with it."""
+        if self.ent_coef_max > 0:
+            with th.no_grad():
+                self.log_ent_coef.clamp_(max=math.log(self.ent_coef_max))
+
+    def q_range(self) -> tuple[float, float]:
+        """(min, max) over the last minibatch SAC trained on of min_k Q_k(s, a) (the twin critics' lower
+        value of the stored actions): the training log's ``q_min``, ``q_max``; NaN before the first
+        update (or in the DAgger control, whose critic is never trained)."""
+        samples = getattr(self.replay_buffer, "last_samples", None) if self.replay_buffer is not None else None
+        if samples is None or self.behaviour_cloning:
+            return float("nan"), float("nan")
+        with th.no_grad():
+            q = th.min(th.cat(self.critic(samples.observations, samples.actions), dim=1), dim=1).values
+        return float(q.min()), float(q.max())
 
     # ---- the imitation arm's term in the actor's update ----------------------------------------
     def _imitation_pre_step(self, optimizer, args, kwargs) -> None:
@@ -168,7 +247,7 @@ class CuriositySAC(SAC):
         loss, before the one Adam step takes both.  SB3's ``SAC.train`` runs unchanged: this is the one
         place the arm enters the update.  a is a fresh reparameterised draw of the actor on s_t (SB3
         keeps its own draw local to ``train``).  Off (w = 0, the default) it does nothing."""
-        if self.imitation_weight <= 0:
+        if self.imitation_weight <= 0 or self.behaviour_cloning:  # the DAgger control's loss is its own
             return
         buf = self.replay_buffer
         obs = buf.last_samples.observations

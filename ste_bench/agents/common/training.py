@@ -52,7 +52,10 @@ if TYPE_CHECKING:
     from stable_baselines3.common.vec_env import VecEnv
 
 LOG_COLUMNS = ("episode", "env_steps", "grad_steps", "wall_s", "scenario_id", "return_e", "length", "success",
-               "reason", "error_m", "r_a_mean", "fwd_loss", "inv_loss", "ent_coef")
+               "reason", "error_m", "r_a_mean", "fwd_loss", "inv_loss", "ent_coef", "q_min", "q_max")
+#: The log's columns before ``q_min`` / ``q_max`` (the critics' value range on the last minibatch, SAC
+#: agents only): committed logs keep them; a resumed one gains the two columns (NaN in its old rows).
+PREVIOUS_LOG_COLUMNS = LOG_COLUMNS[:-2]
 
 
 class Trainer(Protocol):
@@ -145,12 +148,14 @@ class _Run:
         stats = model.pop_curiosity_stats() if hasattr(model, "pop_curiosity_stats") else {}
         ent = getattr(model, "log_ent_coef", None)
         ent_coef = float(ent.detach().exp()) if ent is not None else float("nan")
+        q_min, q_max = model.q_range() if hasattr(model, "q_range") else (math.nan, math.nan)
         try:
             self._writer.writerow([
                 self.episodes, model.num_timesteps, model._n_updates, f"{self.wall():.3f}",
                 info.get("scenario_id", -1), f"{ret:.6g}", length, int(bool(info.get("is_success", False))),
                 info.get("reason", ""), f"{info.get('error_m', math.nan):.4g}", f"{stats.get('r_a', math.nan):.6g}",
                 f"{stats.get('fwd', math.nan):.6g}", f"{stats.get('inv', math.nan):.6g}", f"{ent_coef:.6g}",
+                f"{q_min:.6g}", f"{q_max:.6g}",
             ])
         except OSError as err:  # a full disk surfaces when the buffer is flushed: name the file
             raise OSError(err.errno, err.strerror or str(err), str(self.dir / LOG_NAME)) from err
@@ -229,12 +234,14 @@ def _check_log(path: Path) -> None:
     if path.exists():
         with open(path, encoding="utf-8", errors="replace") as fh:
             header = fh.readline()
-        if header.strip() != ",".join(LOG_COLUMNS):
+        if header.strip() not in (",".join(LOG_COLUMNS), ",".join(PREVIOUS_LOG_COLUMNS)):
             raise CheckpointError(f"{path} is not a ste-bench training log; move it away and rerun")
 
 
 def _cut_log(path: Path, episodes: int) -> None:
-    """Keep the header and the first ``episodes`` rows (rows after the last checkpoint are replayed)."""
+    """Keep the header and the first ``episodes`` rows (rows after the last checkpoint are replayed).
+    A log in the previous layout (``PREVIOUS_LOG_COLUMNS``) gets the current header and NaN in the new
+    columns of its kept rows, so every row of the file has the same columns."""
     _check_log(path)
     if not path.exists():
         path.write_text(",".join(LOG_COLUMNS) + "\n")
@@ -243,6 +250,9 @@ def _cut_log(path: Path, episodes: int) -> None:
     kept = lines[: episodes + 1]
     if kept and not kept[-1].endswith("\n"):
         kept = kept[:-1]  # a row cut by the interruption
+    if kept and kept[0].strip() == ",".join(PREVIOUS_LOG_COLUMNS):
+        pad = ",nan" * (len(LOG_COLUMNS) - len(PREVIOUS_LOG_COLUMNS))
+        kept = [",".join(LOG_COLUMNS) + "\n"] + [row.rstrip("\r\n") + pad + "\n" for row in kept[1:]]
     path.write_text("".join(kept))
 
 
