@@ -16,12 +16,12 @@ Groups: "infotaxis decision" and "entrotaxis decision"; ids:
 Targets (issue "Infotaxis and Entrotaxis"): >= 10x over NumPy and <= 1 ms.
 
 Groups "infotaxis decision, legacy grid" and "entrotaxis decision, legacy grid" (issue 13, item 3):
-the same decision with ``reading_grid="legacy"`` (the public code's 20 points around the current
-reading, here z = 1.0) -- "[numpy]": ``tests.reference.numpy_legacy_grid.legacy_decision_np`` (whole-
-array NumPy over 4 x 2000 x 20, log-sum-exp normalisation), "[numba]": the planner's legacy kernel.
-Compare its "[numba]" with the default groups' "[numba]" for the cost of the grid itself.  Targets:
-<= 1 ms and >= 4x over its NumPy twin (measured 5.7-7.4x: the twin has no erfc, so it is cheaper than the
-default decision's).
+the same decision with ``reading_grid="legacy"`` (the public code's rule on its 20 values around the
+current reading, here z = 1.0) -- "[numpy]": ``tests.reference.numpy_legacy_grid.legacy_decision_np``
+(the literal rule: a loop over 4 candidates x 20 values, NumPy across the 2000 particles), "[numba]":
+the planner's legacy kernel.  Compare its "[numba]" with the default groups' "[numba]" for the cost of
+the grid itself.  Targets: <= 1 ms and >= 4x over its NumPy twin (the twin has no erfc, so it is
+cheaper than the default decision's).
 
 Run: ``make bench`` or ``NUMBA_NUM_THREADS=1 .venv/bin/pytest -n 0 benchmarks/test_bench_information.py``.
 """

@@ -2,7 +2,8 @@
 bits as freshly compiled code (``belief/_information_kernels.py`` says why that needs every callee
 inlined).  A cold process (an empty ``NUMBA_CACHE_DIR``: compiles and writes the cache), a warm one
 (loads it) and this test process (the repository's own cache) score the same beliefs with the
-default planners' kernels (exact scores, H(Z) only, concentrations, entropy); every value must agree
+default planners' kernels (exact scores, H(Z) only, concentrations, entropy) and the legacy rule's
+four (``reading_grid = "legacy"``); every value must agree
 bit for bit.  The rule itself (kernels call only inline functions, no closures) is checked on every
 kernel of the module from its source, which costs no compilation."""
 
@@ -24,7 +25,7 @@ SCORE_BELIEFS = textwrap.dedent(
     """
     import sys
     import numpy as np
-    from ste_bench.belief.information import belief_entropy, information_scores
+    from ste_bench.belief.information import belief_entropy, information_scores, legacy_candidate_scores
     from ste_bench.sim.plume import PlumeParams
     from ste_bench.sim.sensor import SensorModel
 
@@ -45,6 +46,11 @@ SCORE_BELIEFS = textwrap.dedent(
                 if kw.get("want_mi", True):
                     out[f"{b}_{tag}_mi"] = mi
             out[f"{b}_entropy"] = np.array([belief_entropy(arrays[3])])
+            z = float(rng.exponential(2.0))
+            for score in ("infotaxis", "entrotaxis"):
+                for likelihood in ("suite", "public"):
+                    out[f"{b}_legacy_{score}_{likelihood}"] = legacy_candidate_scores(
+                        arrays, cand, plume, sensor, z, score, likelihood)[0]
         return out
 
     if __name__ == "__main__":
@@ -94,7 +100,8 @@ def test_every_information_kernel_calls_only_inline_functions_and_none_is_a_clos
     module_names = vars(K)
     tree = ast.parse(Path(K.__file__).read_text())
     kernels = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef) and _njit_decorator(n)}
-    assert {"cell_scores_kernel", "hz_kernel", "legacy_scores_kernel", "table_scores_kernel"} <= kernels.keys()
+    assert {"cell_scores_kernel", "hz_kernel", "legacy_infotaxis_kernel", "legacy_entrotaxis_public_kernel",
+            "table_scores_kernel"} <= kernels.keys()
     nested = [n.name for k in kernels.values() for n in ast.walk(k) if isinstance(n, ast.FunctionDef) and n is not k]
     assert not nested, f"kernels defined inside kernels (closures): {nested}"
     n_dispatcher_calls = 0

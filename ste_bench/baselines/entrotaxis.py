@@ -6,8 +6,10 @@ entropy H(Z) -- where the belief is least sure what the sensor will read.  H(Z) 
 decision's reading grid (one grid for all candidates, open end cells; ``ste_bench.belief.reading_grid``),
 so the scores of the candidates are comparable; on a fixed grid the discrete H(Z) is the differential
 entropy plus a constant, so the choice matches the continuous rule up to the discretisation.
-``reading_grid="legacy"`` scores H(Z) instead on the lab's public code's 20 points around the current
-reading, "20 bins, normalised p(z)" (``ste_bench.belief.information``, "Legacy reading grid").
+``reading_grid="legacy"`` scores instead as the lab's public code does: on its 20 values around the
+current reading, the entropy (bits) of p_j = S_j / sum_j S_j, S_j = sum_i w_i g_ij the belief's
+likelihood of reading value j (``ste_bench.belief.information``, "Legacy reading grid";
+``legacy_likelihood`` picks g).
 
 The candidate set, the exclusion of moves that leave the area and the tie rule are those of
 ``ste_bench.baselines.greedy`` (stated there once, shared with Infotaxis; the two planners do not import
@@ -20,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..belief.information import information_scores
+from ..belief.information import information_scores, legacy_candidate_scores
 from ..planner import Observation
 from .greedy import GreedyCandidatePlanner, InformationPlannerConfig
 
@@ -38,7 +40,11 @@ class Entrotaxis(GreedyCandidatePlanner):
     config_class = EntrotaxisConfig
 
     def candidate_scores(self, obs: Observation, candidates: np.ndarray) -> np.ndarray:
-        """(K,) predictive entropy H(Z) of each feasible candidate, nats."""
+        """(K,) predictive entropy H(Z) of each feasible candidate, nats (legacy: the public code's
+        score, bits)."""
+        if self.cfg.legacy:
+            return legacy_candidate_scores(obs.belief, candidates, self.task.plume, self.task.sensor,
+                                           obs.reading, "entrotaxis", self.cfg.legacy_likelihood)[0]
         hz, _, _ = information_scores(obs.belief, candidates, self.task.plume, self.task.sensor, want_mi=False,
-                                      reading=obs.reading, **self.cfg.grid_options)
+                                      **self.cfg.grid_options)
         return hz

@@ -14,13 +14,22 @@ a candidate.  Per decision:
     3. (the subclass) One reading grid for the decision, built from the feasible candidates'
        predictions (``belief.reading_grid.make_grid``), and one score per feasible candidate on it
        (``GreedyCandidatePlanner.candidate_scores``): I(p_k) for Infotaxis, H(Z_k) for Entrotaxis.
-       With ``reading_grid = "legacy"`` the grid is instead the public code's 20 points around the
-       current reading (``belief.reading_grid.make_legacy_grid``; the scores on them:
-       ``belief.information``, "Legacy reading grid").
+       With ``reading_grid = "legacy"`` the score is instead the lab's public code's, on its 20 values
+       around the current reading (``belief.reading_grid.make_legacy_grid``; the scores:
+       ``belief.information``, "Legacy reading grid"), bits.
     4. Ties: every feasible candidate within ``tie_tol`` (absolute, nats) of the best score is a winner,
        and the planner rng (handed to ``reset``) picks one uniformly (``pick_best``).  A fixed
        lowest-index rule would bias the search toward heading_offset in symmetric beliefs (e.g. the
        flat prior at the first step); the rng keeps runs reproducible per seed.
+       With ``reading_grid = "legacy"`` the choice is the public code's ``np.nanargmax``: the largest
+       score, exact ties to the first candidate in that code's order, headings -pi + 2 pi a / n,
+       a = 0..n-1 (``public_argmax``: the tied heading smallest when wrapped into [-pi, pi); with the
+       default 4 headings that is west, south, east, north).  No tolerance and no rng: the legacy
+       Infotaxis score scales with the likelihood's size, so an absolute tolerance would turn small
+       but distinct scores into ties.  Step 2 stays this suite's: a candidate landing ON the area's
+       edge is feasible here (``Task.contains``, the closed area), while the public code scores it NaN
+       (it keeps 0 < x < 60, 0 < y < 60, open); only a move landing exactly on the edge differs.  And
+       when every move leaves, the heading to the centre as above (the public nanargmax would raise).
 
 The rule lives beside the baselines that use it, not in the core: nothing in ``ste_bench`` outside
 ``baselines/`` needs it.  Why these defaults: docs/conventions.md, section 7.
@@ -37,13 +46,18 @@ import numpy as np
 
 from ..belief.information import (
     DEFAULT_K_SIGMA,
+    DEFAULT_LEGACY_LIKELIHOOD,
     DEFAULT_METHOD,
     DEFAULT_N_CELLS,
     DEFAULT_READING_GRID,
     DEFAULT_SPACING,
+    check_legacy_likelihood,
 )
 from ..belief.reading_grid import check_reading_grid
 from ..planner import Observation, Planner, Task
+
+#: Scores within this many nats of the best tie (rule step 4; not with the legacy rule).
+DEFAULT_TIE_TOL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -61,10 +75,16 @@ class InformationPlannerConfig:
         method: "exact" (default) or "table" (tabulated cell probabilities, ~7x faster, scores within
             ~1e-4 relative; ``belief.information.cell_scores``).
         reading_grid: "predictive" (default: the grid above, over the whole predictive range) or
-            "legacy" (the lab's public code: 20 points over z +- 3 sigma_T(z) around the current
-            reading, clipped at 0; ``belief.information``, "Legacy reading grid").  The legacy points
-            have no cells, so n_cells, k_sigma, spacing and method must stay at their defaults with
-            it.  Recorded in ``config()`` only when not "predictive" (``RECORDED_WHEN_SET``).
+            "legacy" (the lab's public code's rule: its scores on 20 values over
+            [max(0, z - 3 sigma_T(z)), z + 3 sigma_T(z)] around the current reading z, and its
+            nanargmax; ``belief.information``, "Legacy reading grid", and step 4 above).  The legacy
+            values have no cells and the legacy choice no tolerance, so n_cells, k_sigma, spacing,
+            method and tie_tol must stay at their defaults with it.  Recorded in ``config()`` only
+            when not "predictive" (``RECORDED_WHEN_SET``).
+        legacy_likelihood: the likelihood of the legacy scores: "suite" (default: the particle
+            filter's Gaussian, Eq. 3) or "public" (the public code's particle filter's:
+            sigma_T at (C + z) / 2, sigma squared in the normaliser, floored at 1e-200).  Only with
+            reading_grid = "legacy".  Recorded in ``config()`` only when not "suite".
     """
 
     n_headings: int = 4
@@ -72,15 +92,17 @@ class InformationPlannerConfig:
     n_cells: int = DEFAULT_N_CELLS
     k_sigma: float = DEFAULT_K_SIGMA
     spacing: str = DEFAULT_SPACING
-    tie_tol: float = 1e-12
+    tie_tol: float = DEFAULT_TIE_TOL
     method: str = DEFAULT_METHOD
     reading_grid: str = DEFAULT_READING_GRID
+    legacy_likelihood: str = DEFAULT_LEGACY_LIKELIHOOD
 
     #: Fields added after results were committed, with the default that reproduces those results:
     #: ``GreedyCandidatePlanner.config()`` omits such a field while it has that default, so a results
     #: folder made before the field existed stays bound to the same config (resume and
     #: scripts/check_reproduces.py compare ``config()`` with the manifest).
-    RECORDED_WHEN_SET: ClassVar[dict] = {"reading_grid": DEFAULT_READING_GRID}
+    RECORDED_WHEN_SET: ClassVar[dict] = {"reading_grid": DEFAULT_READING_GRID,
+                                         "legacy_likelihood": DEFAULT_LEGACY_LIKELIHOOD}
 
     def __post_init__(self) -> None:
         if int(self.n_headings) != self.n_headings or self.n_headings < 1:
@@ -94,20 +116,28 @@ class InformationPlannerConfig:
         if self.method not in ("exact", "table"):
             raise ValueError(f"method={self.method!r} must be 'exact' or 'table'")
         check_reading_grid(self.reading_grid)
-        if self.reading_grid == "legacy":
-            cells = {"n_cells": DEFAULT_N_CELLS, "k_sigma": DEFAULT_K_SIGMA, "spacing": DEFAULT_SPACING,
-                     "method": DEFAULT_METHOD}
-            changed = [f"{k}={getattr(self, k)!r}" for k, v in cells.items() if getattr(self, k) != v]
+        check_legacy_likelihood(self.legacy_likelihood)
+        if self.legacy:
+            fixed = {"n_cells": DEFAULT_N_CELLS, "k_sigma": DEFAULT_K_SIGMA, "spacing": DEFAULT_SPACING,
+                     "method": DEFAULT_METHOD, "tie_tol": DEFAULT_TIE_TOL}
+            changed = [f"{k}={getattr(self, k)!r}" for k, v in fixed.items() if getattr(self, k) != v]
             if changed:
                 raise ValueError(f"{', '.join(changed)} cannot be combined with reading_grid='legacy' "
-                                 "(its 20 fixed points have no cells and only the exact scores)")
+                                 "(its 20 fixed values have no cells and only the exact scores, and its "
+                                 "choice is the public code's nanargmax, no tolerance)")
+        elif self.legacy_likelihood != DEFAULT_LEGACY_LIKELIHOOD:
+            raise ValueError(f"legacy_likelihood={self.legacy_likelihood!r} needs reading_grid='legacy' "
+                             f"(got reading_grid={self.reading_grid!r})")
+
+    @property
+    def legacy(self) -> bool:
+        """True for the public code's rule (``reading_grid = "legacy"``)."""
+        return self.reading_grid == "legacy"
 
     @property
     def grid_options(self) -> dict:
         """The keyword arguments of ``information.information_scores`` that this config sets (the
-        current reading is added per decision by the planner)."""
-        if self.reading_grid == "legacy":
-            return {"reading_grid": "legacy"}
+        default grid only; the legacy rule scores with ``information.legacy_candidate_scores``)."""
         return {"n_cells": self.n_cells, "k_sigma": self.k_sigma, "spacing": self.spacing,
                 "method": self.method}
 
@@ -134,6 +164,18 @@ def pick_best(scores: np.ndarray, tie_tol: float, rng: np.random.Generator) -> i
     """Index of the largest score; ties (within tie_tol) broken uniformly with ``rng`` (rule step 4)."""
     best = np.flatnonzero(scores >= scores.max() - tie_tol)
     return int(best[0]) if best.size == 1 else int(best[rng.integers(best.size)])
+
+
+def public_argmax(headings: np.ndarray, scores: np.ndarray) -> int:
+    """The public code's ``np.nanargmax`` on this suite's candidates (rule step 4, legacy): the index of
+    the largest finite score, exact ties to the heading smallest when wrapped into [-pi, pi) (the
+    public code's candidate order, -pi + 2 pi a / n).  ``scores`` must have a finite entry."""
+    finite = np.isfinite(scores)
+    best = np.flatnonzero(finite & (scores == scores[finite].max()))
+    if best.size == 1:
+        return int(best[0])
+    wrapped = np.mod(headings[best] + math.pi, 2.0 * math.pi) - math.pi
+    return int(best[np.argmin(wrapped)])
 
 
 def choose_heading(task: Task, position, headings: np.ndarray, scores: np.ndarray, tie_tol: float,
@@ -182,8 +224,10 @@ class GreedyCandidatePlanner(Planner):
     def act(self, obs: Observation) -> float:
         scores = self.scores(obs)
         self.last_scores = scores
+        if self.cfg.legacy and np.isfinite(scores).any():
+            return float(self.headings[public_argmax(self.headings, scores)])
         return choose_heading(self.task, obs.position, self.headings, scores, self.cfg.tie_tol, self.rng)
 
 
-__all__ = ["GreedyCandidatePlanner", "InformationPlannerConfig", "candidate_headings", "choose_heading",
-           "feasible_candidates", "heading_to_centre", "pick_best"]
+__all__ = ["DEFAULT_TIE_TOL", "GreedyCandidatePlanner", "InformationPlannerConfig", "candidate_headings",
+           "choose_heading", "feasible_candidates", "heading_to_centre", "pick_best", "public_argmax"]

@@ -5,8 +5,10 @@ reading carries the most mutual information about the source term, i.e. the larg
 reduction of the particle belief (paper Eq. IG).  The candidate set, the exclusion of moves that leave
 the area and the tie rule are those of ``ste_bench.baselines.greedy`` (stated there once, shared with
 Entrotaxis); the maths and the reading-grid convention live in ``ste_bench.belief.information`` and
-``ste_bench.belief.reading_grid``.  This module is only the score: I(p_k) on the decision's grid
-(``reading_grid="legacy"``: on the lab's public code's 20 points around the current reading instead).
+``ste_bench.belief.reading_grid``.  This module is only the score: I(p_k) on the decision's grid.
+``reading_grid="legacy"`` scores instead as the lab's public code does: on its 20 values around the
+current reading, sum_j S_j (H(w) - H(w'_j)) with the un-normalised S_j = sum_i w_i g_ij, in bits
+(``ste_bench.belief.information``, "Legacy reading grid"; ``legacy_likelihood`` picks g).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..belief.information import information_scores
+from ..belief.information import information_scores, legacy_candidate_scores
 from ..planner import Observation
 from .greedy import GreedyCandidatePlanner, InformationPlannerConfig
 
@@ -33,7 +35,11 @@ class Infotaxis(GreedyCandidatePlanner):
     config_class = InfotaxisConfig
 
     def candidate_scores(self, obs: Observation, candidates: np.ndarray) -> np.ndarray:
-        """(K,) mutual information (Eq. IG) of each feasible candidate, nats."""
+        """(K,) mutual information (Eq. IG) of each feasible candidate, nats (legacy: the public code's
+        score, bits)."""
+        if self.cfg.legacy:
+            return legacy_candidate_scores(obs.belief, candidates, self.task.plume, self.task.sensor,
+                                           obs.reading, "infotaxis", self.cfg.legacy_likelihood)[0]
         _, mi, _ = information_scores(obs.belief, candidates, self.task.plume, self.task.sensor,
-                                      reading=obs.reading, **self.cfg.grid_options)
+                                      **self.cfg.grid_options)
         return mi

@@ -28,33 +28,32 @@ Reading grid convention (``ReadingGrid``, ``make_grid``)
 
 The choice and its evidence are recorded in docs/conventions.md, section 6.
 
-Legacy reading points (``reading_grid = "legacy"``; ``LegacyGrid``, ``make_legacy_grid``)
-    The discretisation of the lab's public Infotaxis / Entrotaxis code (Park et al., gym_ste style),
-    kept as an explanatory option beside the default above; it is NOT a grid of cells.  What that
-    code is publicly known to do: 20 future-reading values spread evenly over
-    [z - 3 sigma, z + 3 sigma] and clipped at 0, around the agent's CURRENT reading z; a Gaussian
-    likelihood with sigma = sqrt((Cbar 0.1)^2 + 0.2^2), i.e. the sensor's total noise std at a
-    predicted concentration Cbar (0.1 and 0.2 being that code's beta and sigma_env); for Entrotaxis
-    "20 bins, normalised p(z)".  ste-bench settles the open details as follows.
+Legacy reading values (``reading_grid = "legacy"``; ``LegacyGrid``, ``make_legacy_grid``)
+    The future-reading values of the lab's public Infotaxis / Entrotaxis code (Park's IROS_RDDPG-STE,
+    ``infotaxis/<n>dir/infotaxis.py`` and ``entrotaxis/<n>dir/entrotaxis.py``, read for issue 23),
+    kept as an explanatory option beside the default above; they are NOT a grid of cells but 20
+    values at which a likelihood is evaluated.  That code's rule, on this sensor model (sigma_env,
+    beta; the public code's env_sig and sensor_sig_m):
 
-    * Points: with s = sigma_T(max(z, 0)) = sqrt(sigma_env^2 + (beta max(z, 0))^2) (this sensor
-      model's sigma_env and beta),
-          z_j = max(0, z - 3 s + j 6 s / 19),   j = 0..19   (``np.linspace(z - 3s, z + 3s, 20)``
-      clipped at 0).  Why sigma_T at the current reading: the points are laid out before any
-      candidate is scored, from the one concentration the agent has measured, and the public
-      formula sigma(Cbar) evaluated at that reading is this sensor model's sigma_T(z) (Eq. 2-3);
-      max(z, 0) because a negative reading is noise around a zero concentration, whose noise std
-      is sigma_env.  One set of points per decision, shared by every candidate and particle.
-    * Clipping is literal: every value below 0 becomes 0, so several points may coincide at 0 and
-      each stays a separate point (the block of m points at 0 carries m times the weight of one
-      point when a particle's likelihoods are normalised: the "mass piled at 0").  With
-      beta >= 1/3 (env2: beta = 0.4) z - 3 sigma_T(z) < 0 for every z, so the lowest point is
-      always 0; when z + 3 s <= 0 all 20 points are 0.
-    * Distribution: each particle's Gaussian likelihood density (Eq. 3) at the 20 points,
-      normalised over the points (the information measures state it in full:
-      ``belief.information``, "Legacy reading grid").
-    The points are not required to be distinct or increasing beyond this rule; ``LegacyGrid`` only
-    checks that they are 20 finite values >= 0.
+    * s = sqrt((z beta)^2 + sigma_env^2), z the agent's CURRENT reading (the public code's
+      ``measure``, the observation's latest gas reading): this sensor model's sigma_T evaluated at
+      z (Eq. 2; ``SensorModel.sigma_total(z)``), for a negative z too (z enters squared).  The public
+      code replaces s = 0 by 1e-10; here s >= sigma_env >= ``sim.sensor.MIN_SIGMA_ENV`` > 0, so that
+      never applies.
+    * lo = max(0, z - 3 s), hi = z + 3 s, z_j = lo + (j (hi - lo)) / 19, j = 0..19, in the public
+      code's order of operations (so the values are its values bit for bit): the LOWER END is raised
+      to 0 and the values are then evenly spaced from it to hi; no value is clipped on its own, so
+      they are distinct and increasing whenever hi > 0.  When hi <= 0 (a reading far below 0,
+      possible only with beta < 1/3) the public rule runs from 0 DOWN to hi, and so does this one:
+      the values are then decreasing and <= 0.  One set of values per decision, shared by every
+      candidate and particle.
+    * How the two planners score a candidate on them (the public code's scores, not H(Z) or the
+      MI of the default grid): ``belief.information``, "Legacy reading grid".
+    ``LegacyGrid`` checks only that the values are finite (any count >= 1, so that tests can score
+    a hand-computable case on 2 or 3 values); ``make_legacy_grid`` makes the public 20.
+    (Before issue 23 this option clipped each value at 0 separately, around sigma_T(max(z, 0)), and
+    normalised each particle's likelihoods over the 20 values; that rule was not the public code's
+    and is gone.)
 """
 
 from __future__ import annotations
@@ -109,10 +108,10 @@ class ReadingGrid:
         return float(self.edges[-1])
 
 
-#: The reading-grid conventions: "predictive" (the default above) and "legacy" (the public code's points).
+#: The reading-grid conventions: "predictive" (the default above) and "legacy" (the public code's values).
 READING_GRIDS = ("predictive", "legacy")
 DEFAULT_READING_GRID = "predictive"
-#: The legacy rule's point count and half-width (in sigma_T(max(z, 0)) units) around the current reading.
+#: The legacy rule's point count and half-width (in sigma_T(z) units) around the current reading.
 LEGACY_N_POINTS = 20
 LEGACY_HALF_WIDTH = 3.0
 
@@ -127,12 +126,13 @@ def check_reading_grid(reading_grid: str) -> str:
 
 @dataclass(frozen=True, eq=False)
 class LegacyGrid:
-    """The legacy rule's future-reading points (module docstring: "Legacy reading points").
+    """The legacy rule's future-reading values (module docstring: "Legacy reading values").
 
     Attributes:
-        points: (20,) read-only values z_j >= 0, concentration units (non-decreasing; may repeat at 0).
+        points: (J,) read-only finite values z_j, concentration units (J = 20 from
+            ``make_legacy_grid``).
         reading: the current reading z they are centred on.
-        sigma: s = sigma_T(max(z, 0)), the half-width's unit.
+        sigma: s = sigma_T(z), the half-width's unit.
     """
 
     points: np.ndarray
@@ -141,8 +141,8 @@ class LegacyGrid:
 
     def __post_init__(self) -> None:
         p = np.ascontiguousarray(self.points, dtype=np.float64)
-        if p.shape != (LEGACY_N_POINTS,) or not np.all(np.isfinite(p)) or np.any(p < 0):
-            raise ValueError(f"legacy points must be {LEGACY_N_POINTS} finite values >= 0, got shape {p.shape}")
+        if p.ndim != 1 or p.shape[0] < 1 or not np.all(np.isfinite(p)):
+            raise ValueError(f"legacy reading values must be a 1-D array of finite values, got shape {p.shape}")
         p.flags.writeable = False
         object.__setattr__(self, "points", p)
 
@@ -152,19 +152,29 @@ class LegacyGrid:
 
 
 def make_legacy_grid(reading: float, sensor: SensorModel) -> LegacyGrid:
-    """The public code's 20 points around the current reading: z_j = max(0, z - 3 s + j 6 s / 19),
-    s = sigma_T(max(z, 0)) (module docstring: "Legacy reading points").
+    """The public code's 20 values around the current reading: z_j = lo + (j (hi - lo)) / 19 with
+    lo = max(0, z - 3 s), hi = z + 3 s, s = sigma_T(z) = sqrt((z beta)^2 + sigma_env^2) (module
+    docstring: "Legacy reading values").
 
     Args:
         reading: the agent's current (latest) reading z, concentration units, finite.
         sensor: the sensor model the filter assumes (sigma_env, beta).
+
+    Raises:
+        ValueError: ``reading`` is not finite, or so large (|z beta| ~ 1e154) that the values are not.
     """
     z = float(reading)
     if not math.isfinite(z):
-        raise ValueError(f"reading={reading!r} must be finite to centre the legacy reading points")
-    s = math.sqrt(sensor.sigma_env ** 2 + (sensor.beta * max(z, 0.0)) ** 2)
-    pts = np.linspace(z - LEGACY_HALF_WIDTH * s, z + LEGACY_HALF_WIDTH * s, LEGACY_N_POINTS)
-    return LegacyGrid(np.maximum(pts, 0.0), z, s)
+        raise ValueError(f"reading={reading!r} must be finite to centre the legacy reading values")
+    zb = z * sensor.beta
+    s = math.sqrt(zb * zb + sensor.sigma_env * sensor.sigma_env)
+    lo = max(0.0, z - LEGACY_HALF_WIDTH * s)
+    hi = z + LEGACY_HALF_WIDTH * s
+    with np.errstate(over="ignore", invalid="ignore"):
+        points = lo + (np.arange(LEGACY_N_POINTS, dtype=np.float64) * (hi - lo)) / (LEGACY_N_POINTS - 1)
+    if not (math.isfinite(hi) and np.all(np.isfinite(points))):
+        raise ValueError(f"reading={reading!r} is too large for finite legacy reading values")
+    return LegacyGrid(points, z, s)
 
 
 def stabilise(z, sensor: SensorModel):
