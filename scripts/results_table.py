@@ -73,8 +73,8 @@ MAIN_ROWS = (
     ("floor: random heading (`random_heading`)", None, "random_heading"),
     ("floor: head to the estimate (`head_to_estimate`)", None, "head_to_estimate"),
     ("CIG-RL (`cig_rl`)", "cig_rl", "cig_rl__{profile}{seed}"),
-    ("CIG-RL `imitate1+prev_move` (a labelled variant, not the paper's method; sampled + feasible)", None,
-     STUDY + "-{profile}{seed}-stoch-feasible"),
+    ("CIG-RL `imitate1+prev_move`, supervised by Infotaxis (a labelled variant, not the paper's method; "
+     "sampled + feasible)", None, STUDY + "-{profile}{seed}-stoch-feasible"),
     ("PC-DQN (`pc_dqn`)", "pc_dqn", "pc_dqn__{profile}{seed}"),
     ("MVG-RDDPG (`mvg_rddpg`)", "mvg_rddpg", "mvg_rddpg__{profile}{seed}"),
     ("AGDC (`agdc`)", "agdc", "agdc__{profile}{seed}"),
@@ -91,6 +91,10 @@ EXPLANATORY = (
     ("Infotaxis / Entrotaxis, the public code's reading grid", ("infotaxis__legacy_grid", "entrotaxis__legacy_grid")),
     ("floors: `random_heading` / `head_to_estimate`", ("random_heading", "head_to_estimate")),
     ("Infotaxis / Entrotaxis under the looser stop rule (std < 1 m)", ("stop_1m/infotaxis", "stop_1m/entrotaxis")),
+    ("MVG-RDDPG trained and scored under Park's env rules (`park_env`: clip), `short` seeds 0 / 1 / 2",
+     tuple(f"mvg_rddpg__park_env-short{s}" for s in ("", "-seed1", "-seed2"))),
+    ("AGDC trained and scored under Shi's boundary rule (`shi_env`: clip), `short` seeds 0 / 1 / 2",
+     tuple(f"agdc__shi_env-short{s}" for s in ("", "-seed1", "-seed2"))),
 )
 
 # Paired comparisons (A, B), in the order docs/results.md lists them.
