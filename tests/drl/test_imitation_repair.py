@@ -12,7 +12,7 @@ import pytest
 import torch as th
 
 from ste_bench.agents.cig_rl import CIGRL, CIGRLConfig
-from ste_bench.agents.cig_rl.sac import CuriositySAC
+from ste_bench.agents.cig_rl.sac import BehaviourCloningSAC, CuriositySAC
 from ste_bench.agents.common import checkpoint as ckpt
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.common.training import LOG_COLUMNS, PREVIOUS_LOG_COLUMNS, _cut_log, train
@@ -49,7 +49,8 @@ def test_the_cap_holds_alpha_at_or_below_it_and_without_it_alpha_grows_past():
 
 def test_the_dagger_control_trains_the_actor_on_the_labels_alone():
     model = build(n=300)
-    model.imitation_weight, model.behaviour_cloning = 1.0, True
+    model.__class__ = BehaviourCloningSAC  # the same model, with the control's update
+    model.imitation_weight = 1.0
     model.attach_curiosity()
     model.replay_buffer.expert_headings[:] = math.pi / 2
     frozen = {name: [p.detach().clone() for p in module.parameters()]
@@ -97,7 +98,8 @@ def test_the_variants_and_their_refusals():
             CIGRLConfig(**bad)
         assert "\n" not in str(info.value)
     with pytest.raises(ValueError, match="needs the Infotaxis labels"):
-        CuriositySAC("MlpPolicy", None, behaviour_cloning=True)
+        BehaviourCloningSAC("MlpPolicy", None)
+    assert CIGRL(variant="dagger").model_class is BehaviourCloningSAC and CIGRL().model_class is CuriositySAC
 
 
 def test_a_capped_training_logs_alpha_and_q_and_keeps_its_cap_through_a_resume(tmp_path):
@@ -106,7 +108,7 @@ def test_a_capped_training_logs_alpha_and_q_and_keeps_its_cap_through_a_resume(t
     profile = dataclasses.replace(get_profile("smoke"), total_steps=300, checkpoint_every=100, learning_starts=50)
     planner = CIGRL(variant="imitate1+alpha_max0.5")
     interrupt_after(planner, 250)
-    with pytest.raises(Interrupted):
+    with pytest.raises(Interrupted, match="stand-in kill at training env step"):
         train(planner, SPEC, profile, seed=3, out_root=tmp_path, progress=False)
     directory = train(CIGRL(variant="imitate1+alpha_max0.5"), SPEC, profile, seed=3, out_root=tmp_path,
                       progress=False)

@@ -162,8 +162,8 @@ class CIGRLConfig:
         ent_coef_max: a cap on SAC's tuned entropy coefficient alpha (``CuriositySAC``); 0 is none.
             Why: under the imitation term the tuning raises alpha without bound (``sac._cap_ent_coef``).
         behaviour_cloning: the imitation arm's DAgger control: the same Infotaxis labels on the
-            learner's own states, the actor trained on them alone, no critic (``CuriositySAC``); needs
-            ``imitation_weight`` > 0.
+            learner's own states, the actor trained on them alone, no critic (``sac.BehaviourCloningSAC``);
+            needs ``imitation_weight`` > 0.
         env_rules: the training env's episode rules where they differ from the env preset's
             (``common/env_rules.py``: the boundary rule, shared with evaluation; a convergence test and
             success radius of training).  Empty (the preset's rules) by default.
@@ -277,6 +277,15 @@ class CIGRL(SB3Planner):
     model_path = "ste_bench.agents.cig_rl.sac:CuriositySAC"
     cfg: CIGRLConfig
 
+    @property
+    def model_class(self):
+        """``CuriositySAC``, or ``BehaviourCloningSAC`` for the DAgger control (``behaviour_cloning``)."""
+        if self.cfg.behaviour_cloning:
+            from .sac import BehaviourCloningSAC
+
+            return BehaviourCloningSAC
+        return super().model_class
+
     def checkpoint_objects(self) -> dict:
         # The curiosity config is rebuilt from the manifest's config, not unpickled from the model file.
         return {**super().checkpoint_objects(), "curiosity_cfg": self.cfg.curiosity}
@@ -288,7 +297,7 @@ class CIGRL(SB3Planner):
             learning_rate=cfg.learning_rate, buffer_size=profile.buffer_size, batch_size=profile.batch_size,
             learning_starts=profile.learning_starts, gamma=cfg.gamma, tau=cfg.tau, train_freq=cfg.train_freq,
             gradient_steps=cfg.gradient_steps, **cfg.sb3_entropy_args(), imitation_weight=cfg.imitation_weight,
-            ent_coef_max=cfg.ent_coef_max, behaviour_cloning=cfg.behaviour_cloning,
+            ent_coef_max=cfg.ent_coef_max,
             policy_kwargs={"net_arch": list(cfg.net_arch)}, seed=seed, device="cpu", verbose=0,
         )
 

@@ -100,10 +100,8 @@ class CuriositySAC(SAC):
         ent_coef_max: a cap on SAC's tuned entropy coefficient alpha (0, the default: none).  After
             every step of alpha's optimiser log alpha is clipped to log(ent_coef_max) (a projected
             gradient step), so alpha never exceeds it (``_cap_ent_coef``).
-        behaviour_cloning: the DAgger control of the imitation arm: the actor is trained on the
-            Infotaxis labels alone (``imitation_loss``), with no critic, no entropy tuning and no
-            curiosity update (``_train_behaviour_cloning``); needs ``imitation_weight`` > 0 (the labels).
-        Every other argument goes to ``stable_baselines3.SAC``.
+        Every other argument goes to ``stable_baselines3.SAC``.  (The imitation arm's DAgger control
+        is ``BehaviourCloningSAC``, below.)
 
     Attributes:
         curiosity_stats: running sums since the last ``pop_curiosity_stats`` (r_a, L_fwd, L_inv, batches).
@@ -112,32 +110,31 @@ class CuriositySAC(SAC):
     #: The imitation arm's weight w (``cig_rl/imitation.py``); 0 = off (plain CIG-RL).  A class
     #: attribute too, so a checkpoint saved before the arm existed loads with it off.
     imitation_weight: float = 0.0
-    #: The cap on alpha and the DAgger control (class attributes for the same reason: off in a
-    #: checkpoint saved before they existed; set on the instance only when on).
+    #: The cap on alpha (a class attribute for the same reason: off in a checkpoint saved before it
+    #: existed; set on the instance only when on).
     ent_coef_max: float = 0.0
-    behaviour_cloning: bool = False
+    #: True in ``BehaviourCloningSAC`` only (the DAgger control: its actor has no critic to follow).
+    behaviour_cloning: ClassVar[bool] = False
     #: Classes a file of this model names by module path; loading takes them from here (SB3's
     #: ``custom_objects``, ``SB3Planner.checkpoint_objects``), so a checkpoint outlives a module move.
     checkpoint_classes: ClassVar[dict] = {"replay_buffer_class": CuriosityReplayBuffer}
 
     def __init__(self, policy="MlpPolicy", env=None, *, curiosity: CuriosityConfig | None = None,
                  belief_dim: int | None = None, imitation_weight: float = 0.0, ent_coef_max: float = 0.0,
-                 behaviour_cloning: bool = False, **kwargs):
+                 **kwargs):
         self.curiosity_cfg = curiosity or CuriosityConfig()
         self.belief_dim = belief_dim
         if not (math.isfinite(imitation_weight) and imitation_weight >= 0):
             raise ValueError(f"imitation_weight={imitation_weight!r} must be a finite number >= 0")
         if not (math.isfinite(ent_coef_max) and ent_coef_max >= 0):
             raise ValueError(f"ent_coef_max={ent_coef_max!r} must be a finite number >= 0 (0: no cap)")
-        if behaviour_cloning and imitation_weight <= 0:
-            raise ValueError("behaviour_cloning needs the Infotaxis labels: set imitation_weight > 0")
+        if self.behaviour_cloning and imitation_weight <= 0:
+            raise ValueError("behaviour cloning needs the Infotaxis labels: set imitation_weight > 0")
         # Each set only when on: a default model's saved data is what it was.
         if imitation_weight > 0:
             self.imitation_weight = float(imitation_weight)
         if ent_coef_max > 0:
             self.ent_coef_max = float(ent_coef_max)
-        if behaviour_cloning:
-            self.behaviour_cloning = True
         self._expert = None
         kwargs.setdefault("replay_buffer_class", CuriosityReplayBuffer)
         super().__init__(policy, env, **kwargs)
@@ -183,40 +180,6 @@ class CuriositySAC(SAC):
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_curiosity_trainer", "_imitation_hook", "_ent_coef_cap_hook",
                 "_lean_cache", "_expert"]
-
-    # ---- the training update ---------------------------------------------------------------------
-    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        """SB3's ``SAC.train``, or the DAgger control's update when ``behaviour_cloning`` is on."""
-        if self.behaviour_cloning:
-            self._train_behaviour_cloning(gradient_steps, batch_size)
-        else:
-            super().train(gradient_steps, batch_size)
-
-    def _train_behaviour_cloning(self, gradient_steps: int, batch_size: int) -> None:
-        """The DAgger control: ``gradient_steps`` Adam steps of the actor on ``imitation_loss`` of its
-        reparameterised draw on minibatches of the learner's own states, against the Infotaxis labels
-        stored with them (``imitation.py``).  No critic, entropy or curiosity update: the buffer is
-        sampled without its hooks, and the actor's imitation pre-hook stays off in this mode."""
-        buf = self.replay_buffer
-        self.policy.set_training_mode(True)
-        self._update_learning_rate([self.actor.optimizer])
-        hook, buf.on_sample = buf.on_sample, None  # curiosity is not trained here
-        try:
-            losses = []
-            for _ in range(gradient_steps):
-                data = buf.sample(batch_size, env=self._vec_normalize_env)
-                labels = th.as_tensor(buf.expert_headings[buf.last_batch_inds], device=self.device)
-                actions_pi, _ = self.actor.action_log_prob(data.observations)
-                loss = imitation_loss(actions_pi, labels)
-                self.actor.optimizer.zero_grad()
-                loss.backward()
-                self.actor.optimizer.step()
-                losses.append(float(loss.detach()))
-        finally:
-            buf.on_sample = hook
-        self._n_updates += gradient_steps
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/imitation_loss", float(np.mean(losses)))
 
     def _cap_ent_coef(self, optimizer, args, kwargs) -> None:
         """``ent_coef_optimizer``'s step post-hook: log alpha clipped to log(``ent_coef_max``) when a cap
@@ -348,3 +311,40 @@ class CuriositySAC(SAC):
         out["batches"] = n
         self.curiosity_stats = {"r_a": 0.0, "fwd": 0.0, "inv": 0.0, "batches": 0}
         return out
+
+
+class BehaviourCloningSAC(CuriositySAC):
+    """The imitation arm's DAgger control (``cig_rl/imitation.py``; variant ``dagger``): the same
+    rollout as ``CuriositySAC`` with ``imitation_weight`` > 0 (the Infotaxis label of every state the
+    learner visits, the expert warm-up, the actor's own stochastic actions after it), but the update
+    is behaviour cloning of those labels alone: no critic, no entropy tuning, no curiosity.  Its actor
+    is what a supervised clone of Infotaxis learns from the same data, beside which the arm's SAC
+    update is judged.  The critics exist (SB3 builds them) but are never trained."""
+
+    behaviour_cloning: ClassVar[bool] = True
+
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        """The DAgger control: ``gradient_steps`` Adam steps of the actor on ``imitation_loss`` of its
+        reparameterised draw on minibatches of the learner's own states, against the Infotaxis labels
+        stored with them (``imitation.py``).  No critic, entropy or curiosity update: the buffer is
+        sampled without its hooks, and the actor's imitation pre-hook stays off in this mode."""
+        buf = self.replay_buffer
+        self.policy.set_training_mode(True)
+        self._update_learning_rate([self.actor.optimizer])
+        hook, buf.on_sample = buf.on_sample, None  # curiosity is not trained here
+        try:
+            losses = []
+            for _ in range(gradient_steps):
+                data = buf.sample(batch_size, env=self._vec_normalize_env)
+                labels = th.as_tensor(buf.expert_headings[buf.last_batch_inds], device=self.device)
+                actions_pi, _ = self.actor.action_log_prob(data.observations)
+                loss = imitation_loss(actions_pi, labels)
+                self.actor.optimizer.zero_grad()
+                loss.backward()
+                self.actor.optimizer.step()
+                losses.append(float(loss.detach()))
+        finally:
+            buf.on_sample = hook
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/imitation_loss", float(np.mean(losses)))
