@@ -122,6 +122,14 @@ def test_a_capped_training_logs_alpha_and_q_and_keeps_its_cap_through_a_resume(t
     assert trained and all(float(r["q_min"]) <= float(r["q_max"]) for r in trained)
 
 
+def test_a_dagger_checkpoint_loads_and_acts(tmp_path):
+    profile = dataclasses.replace(get_profile("smoke"), total_steps=200, checkpoint_every=100, learning_starts=50)
+    directory = train(CIGRL(variant="dagger"), SPEC, profile, seed=1, out_root=tmp_path, progress=False)
+    planner = CIGRL(checkpoint=str(directory))
+    assert planner.model_class is BehaviourCloningSAC and planner.policy is not None
+    assert planner.cfg.behaviour_cloning and ckpt.read_manifest(directory)["agent_config"]["behaviour_cloning"]
+
+
 def test_a_log_of_the_previous_layout_gains_the_new_columns_when_resumed(tmp_path):
     path = tmp_path / "train_log.csv"
     old_rows = [",".join(str(i) for i in range(len(PREVIOUS_LOG_COLUMNS))) for _ in range(3)]

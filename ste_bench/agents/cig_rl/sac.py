@@ -128,8 +128,6 @@ class CuriositySAC(SAC):
             raise ValueError(f"imitation_weight={imitation_weight!r} must be a finite number >= 0")
         if not (math.isfinite(ent_coef_max) and ent_coef_max >= 0):
             raise ValueError(f"ent_coef_max={ent_coef_max!r} must be a finite number >= 0 (0: no cap)")
-        if self.behaviour_cloning and imitation_weight <= 0:
-            raise ValueError("behaviour cloning needs the Infotaxis labels: set imitation_weight > 0")
         # Each set only when on: a default model's saved data is what it was.
         if imitation_weight > 0:
             self.imitation_weight = float(imitation_weight)
@@ -141,6 +139,10 @@ class CuriositySAC(SAC):
 
     # ---- construction / persistence -------------------------------------------------------------
     def _setup_model(self) -> None:
+        # Checked here, not in __init__: SB3's ``load`` builds the object with the default arguments and
+        # restores the saved attributes (imitation_weight among them) before it calls this.
+        if self.behaviour_cloning and not self.imitation_weight > 0:
+            raise ValueError("behaviour cloning needs the Infotaxis labels: set imitation_weight > 0")
         super()._setup_model()
         if self.belief_dim is None:
             self.belief_dim = int(self.observation_space.shape[0]) - 2
