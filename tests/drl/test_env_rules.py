@@ -63,7 +63,7 @@ def test_bad_rules_are_refused_in_one_line(field, bad, needle):
 
 
 def test_empty_rules_keep_the_env_and_set_rules_replace_only_their_fields():
-    assert EnvRules().training_env_spec(SMALL) is SMALL and EnvRules().evaluation_env_spec(SMALL) is SMALL
+    assert EnvRules().training_env_spec(SMALL) is SMALL
     rules = EnvRules(boundary="clip", convergence_metric="normalised_std", convergence_threshold=0.05,
                      train_success_radius=8.0)
     train = rules.training_env_spec(SMALL)
@@ -72,8 +72,6 @@ def test_empty_rules_keep_the_env_and_set_rules_replace_only_their_fields():
     assert train.replace(boundary="suite", convergence_metric=SMALL.convergence_metric,
                          convergence_threshold=SMALL.convergence_threshold,
                          train_success_radius=SMALL.train_success_radius) == SMALL
-    evaluation = rules.evaluation_env_spec(SMALL)
-    assert evaluation == SMALL.replace(boundary="clip"), "evaluation takes the boundary rule only"
 
 
 @pytest.mark.parametrize("name", LEARNED)
@@ -108,8 +106,8 @@ def test_shi_env_sets_the_clip_rule_only():
     assert spec.boundary == "clip" and spec.convergence_metric == SMALL.convergence_metric
 
 
-def _binding(boundary: str | None) -> CheckpointBinding:
-    spec = SMALL.to_dict() if boundary is None else SMALL.replace(boundary=boundary).to_dict()
+def _binding(boundary: str | None, **rules) -> CheckpointBinding:
+    spec = SMALL.to_dict() if boundary is None else SMALL.replace(boundary=boundary, **rules).to_dict()
     return CheckpointBinding(Path("/nowhere/train/env1/x/short-seed0"), {"env": {"spec": spec}}, "short")
 
 
@@ -119,6 +117,8 @@ def test_a_checkpoint_is_scored_under_the_rule_it_was_trained_with():
     assert _binding(None).evaluation_env(SMALL) is SMALL
     clip = _binding("clip")
     assert clip.boundary == "clip" and clip.evaluation_env(SMALL) == SMALL.replace(boundary="clip")
+    park = _binding("clip", convergence_metric="normalised_std", convergence_threshold=0.05, train_success_radius=8.0)
+    assert park.evaluation_env(SMALL) == SMALL.replace(boundary="clip"), "evaluation takes the boundary rule only"
     with pytest.raises(CheckpointError, match="trained under the 'suite' boundary rule") as info:
         _binding(None).evaluation_env(SMALL.replace(boundary="clip"))
     assert "\n" not in str(info.value)

@@ -9,8 +9,8 @@ training env spec (``training_env_spec``).
 What each rule changes:
 
 * ``boundary`` is the one rule of both training and evaluation: a checkpoint trained under "clip" is
-  scored under "clip" (``evaluation_env_spec``; ``binding.bind_checkpoint`` applies it), so no
-  planner is scored under a boundary rule it was not trained with.
+  scored under "clip" (``binding.CheckpointBinding.evaluation_env``, from the training manifest's env
+  spec: ``trained_boundary``), so no planner is scored under a boundary rule it was not trained with.
 * ``convergence_metric``, ``convergence_threshold`` and ``train_success_radius`` change the training
   env's end of an episode and its goal test only.  Evaluation keeps the env preset's stop rule and
   success radius, the same for every row of a table.
@@ -70,10 +70,6 @@ class EnvRules:
                    "train_success_radius": self.train_success_radius}
         changes = {k: v for k, v in changes.items() if v not in ("", 0.0)}
         return env.replace(**changes) if changes else env
-
-    def evaluation_env_spec(self, env: EnvSpec) -> EnvSpec:
-        """``env`` with this training's boundary rule (the one rule both share); the rest is the env's."""
-        return env.replace(boundary=self.boundary) if self.boundary and self.boundary != env.boundary else env
 
 
 def trained_boundary(manifest: dict) -> str:
