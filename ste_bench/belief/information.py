@@ -263,13 +263,11 @@ def legacy_candidate_scores(
     Returns:
         (scores (K,), grid).
     """
-    x, y, q, w = _as_arrays(belief_or_arrays)
-    cand = _as_candidates(candidates)
-    conc = np.empty((cand.shape[0], x.shape[0]))
-    concentrations_kernel(x, y, q, cand, plume.constants(), conc)
+    arrays = _as_arrays(belief_or_arrays)
+    conc = predicted_concentrations(arrays, candidates, plume)
     if grid is None:
         grid = make_legacy_grid(reading, sensor)
-    return legacy_scores(conc, w, sensor, grid, score, likelihood), grid
+    return legacy_scores(conc, arrays[3], sensor, grid, score, likelihood), grid
 
 
 def _score_buffers(conc, weights):
