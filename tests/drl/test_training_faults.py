@@ -71,25 +71,32 @@ def test_a_second_training_into_a_held_folder_is_refused_in_one_line_and_changes
 @pytest.mark.slow
 def test_two_trainings_started_together_train_once(tmp_path):
     """Two `ste-bench train` into one folder as a user starts them: the second is refused while the
-    first holds the folder, and the log has each episode once (slow: a smoke training)."""
-    cmd = [sys.executable, "-m", "ste_bench.cli", "train", "--agent", "cig_rl", "--env", "1", "--profile", "smoke",
+    first holds the folder, and the first's log has each episode once (slow: a ``short`` training,
+    stopped by SIGTERM once the second was refused, so the overlap does not hang on timing)."""
+    cmd = [sys.executable, "-m", "ste_bench.cli", "train", "--agent", "cig_rl", "--env", "1", "--profile", "short",
            "--out", "out", "--no-progress"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     first = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    d = tmp_path / "out" / "train" / "env1" / "cig_rl" / "smoke-seed0"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not (d / ckpt.MANIFEST_NAME).exists():
-        time.sleep(0.05)
-    second = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
-    still_running = first.poll() is None
-    out, err = first.communicate(timeout=600)
-    assert first.returncode == 0, err
-    assert still_running, "the first training ended before the second started; the test proves nothing"
+    d = tmp_path / "out" / "train" / "env1" / "cig_rl" / "short-seed0"
+    log = d / ckpt.LOG_NAME
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and first.poll() is None and not (
+            log.exists() and len(log.read_text().splitlines()) > 2):  # a header and two episodes
+        time.sleep(0.1)
+    try:
+        second = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+        still_running = first.poll() is None
+    finally:
+        first.send_signal(signal.SIGTERM)
+        out, err = first.communicate(timeout=300)
+    assert still_running, f"the first training ended before the second was refused: {err}"
+    assert first.returncode == 143 and "terminated" in err, (first.returncode, err)
     lines = second.stderr.strip().splitlines()
     assert second.returncode == 2 and len(lines) == 1 and "another ste-bench train is writing" in lines[0], lines
     m = ckpt.read_manifest(d)
-    rows = (d / ckpt.LOG_NAME).read_text().splitlines()[1:]
-    assert m["status"] == "complete" and [int(r.split(",")[0]) for r in rows] == list(range(1, m["episodes"] + 1))
+    rows = log.read_text().splitlines()[1:]
+    assert m["status"] == "interrupted" and len(rows) >= 2
+    assert [int(r.split(",")[0]) for r in rows] == list(range(1, len(rows) + 1))
 
 
 # ----------------------------------------------------------------------------- a full disk
