@@ -15,6 +15,7 @@ Usage::
 
     NUMBA_NUM_THREADS=1 .venv/bin/python scripts/rescore.py results/env1/infotaxis results/env2/entrotaxis
     .venv/bin/python scripts/rescore.py --from-file stale.txt --workers 2
+    .venv/bin/python scripts/rescore.py --new-keys results/env1/head_to_estimate   # a field added since
 
 Exit status: 0 when every folder was re-scored, 1 when one could not be, 2 on a usage error.
 """
@@ -47,12 +48,34 @@ from ste_bench.runner import records  # noqa: E402
 from ste_bench.runner.evaluate import evaluate  # noqa: E402
 
 
-def rescore_folder(folder: Path, workers: int, backup: Path) -> str:
-    """Re-run every row of ``folder`` and swap the new folder in; returns a one-line summary."""
+def added_keys_only(old, new, where: str = "") -> str | None:
+    """None when ``new`` holds every key of ``old`` with the same value (recursively in dicts) and
+    perhaps more; else the first path where they differ otherwise."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        for key, value in old.items():
+            path = f"{where}.{key}" if where else str(key)
+            if key not in new:
+                return path
+            diff = added_keys_only(value, new[key], path)
+            if diff is not None:
+                return diff
+        return None
+    return records.first_difference(old, new, where)
+
+
+def _check_bound(rebuilt: dict, config: dict, new_keys: bool) -> str | None:
+    return added_keys_only(config, rebuilt) if new_keys else records.first_difference(rebuilt, config)
+
+
+def rescore_folder(folder: Path, workers: int, backup: Path, new_keys: bool = False) -> str:
+    """Re-run every row of ``folder`` and swap the new folder in; returns a one-line summary.  With
+    ``new_keys`` the re-scored folder may record config keys the old one lacks (a planner field added
+    since, at its new default), and nothing else may differ."""
     manifest = json.loads((folder / records.MANIFEST_NAME).read_text())
     config = manifest["config"]
     env = env_from_manifest(config)
-    planner_from_manifest(manifest, env)  # refuses a folder whose config cannot be rebuilt
+    if not new_keys:
+        planner_from_manifest(manifest, env)  # refuses a folder whose config cannot be rebuilt
     run = manifest["runs"][-1]
     spec = run.get("planner_spec") or config["planner"]["class"]
     given = dict(run.get("planner_config_given") or {})
@@ -68,7 +91,7 @@ def rescore_folder(folder: Path, workers: int, backup: Path) -> str:
         new = result.run_dir
         if new.name != folder.name:
             raise CannotRebuild(f"the re-scored folder is named {new.name}, not {folder.name}")
-        where = records.first_difference(records.read_manifest(new)["config"], config)
+        where = _check_bound(records.read_manifest(new)["config"], config, new_keys)
         if where is not None:
             raise CannotRebuild(f"the re-scored folder is bound to a different config (field {where})")
         new_ids = sorted(int(i) for i in records.load_results(new)["scenario_id"])
@@ -122,6 +145,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--from-file", default=None, help="a file with one results folder per line (first word)")
     ap.add_argument("--workers", type=int, default=2, help="worker processes per evaluation (default 2)")
     ap.add_argument("--backup", default="/tmp/ste-bench-rescore-backup", help="where the old folders go")
+    ap.add_argument("--new-keys", action="store_true",
+                    help="accept a planner config that only adds fields to the recorded one (a field added "
+                         "since, e.g. head_to_estimate's stay_inside); everything else must match")
     args = ap.parse_args(argv)
     folders = [Path(f) for f in args.folders]
     if args.from_file:
@@ -137,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     failed = []
     for folder in folders:
         try:
-            print(rescore_folder(folder, args.workers, Path(args.backup)), flush=True)
+            print(rescore_folder(folder, args.workers, Path(args.backup), args.new_keys), flush=True)
         except (CannotRebuild, records.ResultsError, ValueError, OSError) as err:
             print(f"{folder}: NOT RE-SCORED: {err}", flush=True)
             failed.append(str(folder))

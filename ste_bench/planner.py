@@ -256,3 +256,54 @@ class LearnedPlanner(Planner):
     @abc.abstractmethod
     def load(cls, path: Path) -> LearnedPlanner:
         """Load a model written by ``save``; a corrupt file raises ValueError naming the fix."""
+
+
+#: Candidate offsets per full turn of ``nearest_feasible_heading``'s search (0.1 degree apart).
+FEASIBLE_GRID = 3600
+#: Angular precision (rad) of the boundary it returns, and the margin within which two sides tie.
+FEASIBLE_TOL = 1e-12
+FEASIBLE_TIE = 1e-9
+
+
+def nearest_feasible_heading(task, position, heading: float) -> float:
+    """The heading closest in angle to ``heading`` whose move stays inside ``task``'s area.
+
+    The rule (the ``feasible`` evaluation option of ``SB3Planner``, ``head_to_estimate``'s ``stay_inside``):
+
+    1. a heading whose move of ``task.step_length`` lands inside the closed area is returned unchanged;
+    2. otherwise search both ways round the circle, counter-clockwise (``heading + d``) and clockwise
+       (``heading - d``), for the first feasible offset on a grid of ``2 pi / FEASIBLE_GRID`` steps,
+       then bisect between that offset and the infeasible one before it down to ``FEASIBLE_TOL``;
+       the feasible end of the bracket is that side's heading, so it is the edge of the feasible arc
+       (the closest feasible heading, to 1e-12 rad) and it is feasible by the runner's own test;
+    3. the side with the smaller offset wins; counter-clockwise on a tie (within ``FEASIBLE_TIE``);
+    4. when no heading stays inside (an area narrower than one step), ``heading`` is returned unchanged
+       and the episode ends ``out_of_area`` as without the option.
+
+    Feasibility is ``task.contains(*task.next_position(position, h))``, the runner's test, bit for
+    bit.  The grid only has to be finer than the narrowest feasible arc: inside an area whose sides
+    are at least two steps long that arc is at least 90 degrees (at a corner).  The result is
+    ``heading +- d`` (not wrapped to (-pi, pi]).
+    """
+
+    def inside(h: float) -> bool:
+        return task.contains(*task.next_position(position, h))
+
+    if inside(heading):
+        return heading
+    grid = 2.0 * math.pi / FEASIBLE_GRID
+    best: tuple[float, float] | None = None  # (offset, heading)
+    for sign in (1.0, -1.0):  # counter-clockwise first: it keeps a tie
+        for k in range(1, FEASIBLE_GRID // 2 + 1):
+            if inside(heading + sign * k * grid):
+                lo, hi = (k - 1) * grid, k * grid  # offsets: lo infeasible, hi feasible
+                while hi - lo > FEASIBLE_TOL:
+                    mid = 0.5 * (lo + hi)
+                    if inside(heading + sign * mid):
+                        hi = mid
+                    else:
+                        lo = mid
+                if best is None or hi < best[0] - FEASIBLE_TIE:
+                    best = (hi, heading + sign * hi)
+                break
+    return heading if best is None else best[1]

@@ -199,8 +199,11 @@ class AGDC(DQNPlanner):
         "no_cessation": {"zeta": 0.0},
         "cig_reward": {"shi_reward": False, "reward": {"information": True}},
         # Shi's env's boundary rule (STE_Env_discrete/PlumeModelEnv.py): the position clipped at the edge,
-        # the move counting, no border penalty (Shi's -1 per step is all a clipped move pays).
-        "shi_env": {"env_rules": {"boundary": "clip"}},
+        # the move counting, no border penalty (Shi's -1 per step is all a clipped move pays), and no
+        # mask: Shi's agent may choose a heading that gets clipped.  Epsilon keeps the schedule the
+        # committed shi_env folders trained with (10 % of the run; Shi's is not public), so they stay
+        # bound to this variant.
+        "shi_env": {"env_rules": {"boundary": "clip"}, "mask_infeasible": False, "exploration_steps": 0},
     }
     PARAMETRIC_VARIANTS = {"zeta": ("zeta",), "headings": ("n_headings",)}
     cfg: AGDCConfig

@@ -89,6 +89,7 @@ import numpy as np
 from ..baselines.greedy import pick_best
 from ..registry import make_planner
 from .common.dqn import DQNPlanner, DQNSettings, build_dqn, check_dqn_config
+from .common.masking import env_masks, masked_dqn_class
 from .common.rewards import RewardConfig
 
 if TYPE_CHECKING:
@@ -123,13 +124,12 @@ def _explorer(n_headings: int):
 @functools.cache
 def _entrotaxis_dqn_class() -> type:
     # Built on first use so that this module imports without torch (like every agent module).
-    from stable_baselines3 import DQN
-
-    class EntrotaxisDQN(DQN):
+    class EntrotaxisDQN(masked_dqn_class()):
         """SB3's DQN whose exploratory actions (the warm-up's, and epsilon's afterwards) are Entrotaxis
-        actions on the training env's belief (``entrotaxis_action``) when ``explore="entrotaxis"``;
-        the update, the schedule and the greedy action are DQN's.  The epsilon draw is SB3's own
-        (``np.random``, seeded by SB3); Entrotaxis's ties use a generator seeded from the model seed."""
+        actions on the training env's belief (``entrotaxis_action``, which only picks headings that stay
+        inside) when ``explore="entrotaxis"``; the update and the schedule are DQN's, the greedy action
+        ``MaskedDQN``'s (over the feasible headings when ``mask_infeasible``).  The epsilon draw is SB3's
+        own (``np.random``, seeded by SB3); Entrotaxis's ties use a generator seeded from the model seed."""
 
         def __init__(self, *args, explore: str = "entrotaxis", **kwargs):
             if explore not in EXPLORE_CHOICES:
@@ -152,6 +152,8 @@ def _entrotaxis_dqn_class() -> type:
                 n = int(self.action_space.n)
                 envs = self.env.get_attr("unwrapped")
                 action = np.array([entrotaxis_action(envs[i], n, self._explore_rng) for i in range(n_envs)])
+            elif getattr(self, "mask_infeasible", False):
+                action = self.greedy_masked(self._last_obs, env_masks(self.env, int(self.action_space.n)))
             else:
                 action, _ = self.policy.predict(self._last_obs, deterministic=True)
             return action, action  # discrete: the buffer stores the action as taken

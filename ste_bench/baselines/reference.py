@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..planner import Observation, Planner
+from ..planner import Observation, Planner, nearest_feasible_heading
 
 
 @dataclass(frozen=True)
@@ -52,9 +52,16 @@ class HeadToEstimateConfig:
     """Attributes:
     jitter: std (rad) of a random heading perturbation; it breaks the ties when the agent stands on
         the estimate and keeps the planner from sampling one spot forever.
+    stay_inside: a heading whose move would leave the area becomes the nearest heading that stays
+        inside (``planner.nearest_feasible_heading``, the learned planners' ``feasible``
+        option).  True since issue 22's one boundary rule: the floor never leaves the area, as
+        Infotaxis, Entrotaxis and ``random_heading`` never do, so no boundary rule changes its
+        episodes.  False is the rule of the rows made before (39 and 21 of 1,000 env1 / env2 episodes
+        ended ``out_of_area``).
     """
 
     jitter: float = 0.3
+    stay_inside: bool = True
 
 
 class HeadToEstimate(Planner):
@@ -70,5 +77,7 @@ class HeadToEstimate(Planner):
     def act(self, obs: Observation) -> float:
         target = obs.belief.estimate
         dx, dy = target[0] - obs.position[0], target[1] - obs.position[1]
-        heading = math.atan2(dy, dx)
-        return float(heading + self.cfg.jitter * self.rng.standard_normal())
+        heading = float(math.atan2(dy, dx) + self.cfg.jitter * self.rng.standard_normal())
+        if self.cfg.stay_inside:
+            heading = float(nearest_feasible_heading(self.task, obs.position, heading))
+        return heading

@@ -196,6 +196,7 @@ def test_resuming_a_training_loads_its_model_through_the_same_safe_loader(tmp_pa
     """A resumed training's model.zip goes through ``model_file.load_model`` too: a pickled key it does
     not supply is refused, naming the file and the key, before the folder changes."""
     from ste_bench.agents.cig_rl import CIGRL
+    from ste_bench.agents.common.binding import training_binding
     from ste_bench.agents.common.profiles import get_profile
     from ste_bench.agents.common.training import train
     from ste_bench.envs import load_env
@@ -206,7 +207,9 @@ def test_resuming_a_training_loads_its_model_through_the_same_safe_loader(tmp_pa
     d.parent.mkdir(parents=True)
     shutil.copytree(src, d)
     m = json.loads((d / ckpt.MANIFEST_NAME).read_text())
-    (d / ckpt.MANIFEST_NAME).write_text(json.dumps({**m, "status": "running"}))
+    # Bound to today's default (the committed folder predates issue 22's protocol), so train resumes it.
+    today = training_binding(CIGRL(), load_env("env1"), get_profile("short"), 0)
+    (d / ckpt.MANIFEST_NAME).write_text(json.dumps({**m, **today, "status": "running"}))
     (d / ckpt.LOG_NAME).write_text((COMMITTED / ckpt.LOG_NAME).read_text())
     before = {p.name: p.read_bytes() for p in d.iterdir()}
     with pytest.raises(ckpt.CheckpointError, match="its saved entry '_payload' is pickled Python"):

@@ -16,10 +16,10 @@ from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.gmm_ig_rl import GMMIGRL
 from ste_bench.agents.pc_dqn import PCDQN
 
-# env_rules is recorded only when a variant sets it (DQNSettings.RECORDED_WHEN_SET): default manifests
-# stay as they were before the field existed.
-DQN_KEYS = [f.name for f in dataclasses.fields(DQNSettings) if f.name not in DQNSettings.RECORDED_WHEN_SET]
-# The manifest keys of each default config, in order: committed training folders are bound to them.
+# Every DQN setting is recorded: the protocol fields of issue 22 (env_rules, exploration_steps,
+# mask_infeasible) too, so a manifest without them is one from before (DQNSettings.LEGACY_WHEN_ABSENT).
+DQN_KEYS = [f.name for f in dataclasses.fields(DQNSettings)]
+# The manifest keys of each default config, in order: new training folders are bound to them.
 MANIFEST_KEYS = {
     PCDQN: [*DQN_KEYS, "encoder", "dbscan_clusters", "dbscan_eps", "dbscan_min_samples", "reward"],
     GMMIGRL: [*DQN_KEYS, "encoder", "gmm_components", "gmm_iters", "gmm_dims", "gmm_features", "reward"],
@@ -40,8 +40,7 @@ def test_every_dqn_planner_keeps_its_manifest_keys_in_order_and_the_shared_setti
     assert issubclass(agent, DQNPlanner) and issubclass(agent.config_class, DQNSettings)
     planner = agent()
     assert list(planner.config_dict()) == MANIFEST_KEYS[agent]
-    assert {k: getattr(planner.cfg, k) for k in DQN_KEYS} == {
-        k: v for k, v in dataclasses.asdict(DQNSettings()).items() if k in DQN_KEYS}
+    assert {k: getattr(planner.cfg, k) for k in DQN_KEYS} == {k: getattr(DQNSettings(), k) for k in DQN_KEYS}
     assert planner.actions() == DiscreteHeadings(8)
     assert agent(variant="headings_4").actions() == DiscreteHeadings(4)
 
@@ -67,9 +66,9 @@ def _expected(profile, **changes) -> dict:
     return {
         "learning_rate": 1e-4, "buffer_size": profile.buffer_size, "learning_starts": profile.learning_starts,
         "batch_size": profile.batch_size, "gamma": 0.99, "train_freq": 4, "gradient_steps": 1,
-        "target_update_interval": 1000, "exploration_fraction": 0.1, "exploration_initial_eps": 1.0,
-        "exploration_final_eps": 0.05, "policy_kwargs": {"net_arch": [256, 64]}, "seed": 7, "device": "cpu",
-        "verbose": 0, **changes,
+        "target_update_interval": 1000, "exploration_fraction": min(1.0, 50_000 / profile.total_steps),
+        "exploration_initial_eps": 1.0, "exploration_final_eps": 0.05, "policy_kwargs": {"net_arch": [256, 64]},
+        "seed": 7, "device": "cpu", "verbose": 0, "mask_infeasible": True, **changes,
     }
 
 
@@ -89,3 +88,29 @@ def test_each_planner_builds_its_model_class_with_the_shared_settings(agent, ext
     profile = get_profile("short")
     model = recorded(variant="uniform_explore" if extra else "default").build_model("VEC", profile, 7)
     assert model.args == ("MlpPolicy", "VEC") and model.kwargs == _expected(profile, **extra)
+
+
+@pytest.mark.parametrize("agent", list(MANIFEST_KEYS), ids=lambda a: a.name)
+def test_a_manifest_from_before_the_protocol_rebuilds_the_config_it_was_trained_with(agent):
+    """The committed checkpoints' configs have none of the protocol's keys: they rebuild the suite's
+    boundary rule, epsilon over a share of the run and no mask, not today's defaults."""
+    from ste_bench.agents.common.configs import config_from_dict
+    from ste_bench.agents.common.env_rules import EnvRules
+
+    old = {k: v for k, v in agent().config_dict().items() if k not in DQNSettings.LEGACY_WHEN_ABSENT}
+    cfg = config_from_dict(agent.config_class, old)
+    assert (cfg.env_rules, cfg.exploration_steps, cfg.mask_infeasible) == (EnvRules(), 0, False)
+    new = agent().cfg
+    assert (new.env_rules.boundary, new.exploration_steps, new.mask_infeasible) == ("clip", 50_000, True)
+
+
+def test_epsilon_decays_over_the_same_env_steps_at_every_profile():
+    from ste_bench.agents.common.dqn import exploration_fraction
+
+    cfg = PCDQN().cfg
+    for name in ("short", "screen", "paper"):
+        profile = get_profile(name)
+        assert exploration_fraction(cfg, profile) * profile.total_steps == pytest.approx(50_000)
+    legacy = dataclasses.replace(cfg, exploration_steps=0)
+    assert exploration_fraction(legacy, get_profile("short")) == 0.1
+    assert exploration_fraction(cfg, get_profile("smoke")) == 1.0  # 400 steps: all of it explores

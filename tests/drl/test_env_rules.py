@@ -75,12 +75,28 @@ def test_empty_rules_keep_the_env_and_set_rules_replace_only_their_fields():
 
 
 @pytest.mark.parametrize("name", LEARNED)
-def test_default_configs_record_no_rules_and_train_under_the_env_preset(name):
+def test_default_configs_train_under_the_clip_rule_and_record_it(name):
+    """Issue 22's one boundary rule: every learned default trains (and is scored) under "clip"."""
     planner = planner_class(name)()
-    assert "env_rules" not in planner.config_dict(), "default manifests keep the keys they had"
+    assert planner.config_dict()["env_rules"]["boundary"] == "clip"
     profile = get_profile("short")
     assert training_env(planner, SMALL, profile) == SMALL.replace(n_particles=profile.n_particles,
-                                                                   max_steps=profile.max_steps)
+                                                                   max_steps=profile.max_steps, boundary="clip")
+
+
+@pytest.mark.parametrize("name", LEARNED)
+def test_a_manifest_without_env_rules_rebuilds_the_suite_rule_and_binds_as_it_was(name):
+    """A committed default checkpoint (no env_rules key) was trained under the suite's rule: its config
+    rebuilds that, and it is not bound to today's default (the sweep plans it as stale)."""
+    from ste_bench.agents.common.binding import binding_difference, training_binding
+    from ste_bench.agents.common.configs import config_from_dict
+
+    trainer = planner_class(name)()
+    legacy = {k: v for k, v in trainer.config_dict().items() if k not in trainer.config_class.LEGACY_WHEN_ABSENT}
+    assert config_from_dict(trainer.config_class, legacy).env_rules == EnvRules()
+    binding = training_binding(trainer, SMALL, get_profile("smoke"), 0)
+    assert binding_difference(trainer, binding, binding) is None
+    assert "agent_config.env_rules" in binding_difference(trainer, {**binding, "agent_config": legacy}, binding)
 
 
 def test_park_env_trains_under_parks_rules_and_records_them():
@@ -101,7 +117,8 @@ def test_shi_env_sets_the_clip_rule_only():
     assert planner.config_dict()["env_rules"] == {"boundary": "clip", "convergence_metric": "",
                                                    "convergence_threshold": 0.0, "train_success_radius": 0.0}
     default = planner_class("agdc")().config_dict()
-    assert {k: v for k, v in planner.config_dict().items() if k != "env_rules"} == default
+    changed = {k for k in default if planner.config_dict()[k] != default[k]}
+    assert changed == {"mask_infeasible", "exploration_steps"}, "Shi's agent is not masked; its epsilon is as before"
     spec = training_env(planner, SMALL, get_profile("smoke"))
     assert spec.boundary == "clip" and spec.convergence_metric == SMALL.convergence_metric
 

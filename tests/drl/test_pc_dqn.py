@@ -107,7 +107,10 @@ def test_pc_dqn_trains_saves_loads_acts_and_passes_the_contract(trained, tmp_pat
     planner = PCDQN(checkpoint=trained)
     from stable_baselines3 import DQN
 
-    assert planner.model_class is DQN and planner.policy.observation_space.shape == (16,)
+    from ste_bench.agents.common.masking import masked_dqn_class
+
+    assert planner.model_class is masked_dqn_class() and issubclass(planner.model_class, DQN)
+    assert planner.policy.observation_space.shape == (16,)
     headings = assert_contract_and_round_trip(planner, trained, tmp_path)
     assert headings and all(math.isclose((h / (2 * math.pi / 8)) % 1, 0, abs_tol=1e-12) for h in headings)
 

@@ -18,6 +18,7 @@ from ste_bench.agents.cig_rl.curiosity_config import CuriosityConfig
 from ste_bench.agents.common import checkpoint as ckpt
 from ste_bench.agents.common.actions import ContinuousHeading, DiscreteHeadings
 from ste_bench.agents.common.configs import apply_overrides, check_config, config_from_dict
+from ste_bench.agents.common.env_rules import EnvRules
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.common.training import train
 from ste_bench.checker import run_probe_headings
@@ -112,7 +113,9 @@ def test_config_helpers_round_trip_and_name_the_bad_field():
     cfg = CIGRL.variant_config("wo_decoupled")
     as_json = json.loads(json.dumps(dataclasses.asdict(cfg)))
     assert config_from_dict(CIGRLConfig, as_json) == cfg
-    assert config_from_dict(CIGRLConfig, {}) == CIGRLConfig()
+    # An empty dict is a manifest from before issue 22's protocol: the suite's boundary rule.
+    assert config_from_dict(CIGRLConfig, {}) == CIGRLConfig(env_rules=EnvRules())
+    assert CIGRLConfig().env_rules == EnvRules(boundary="clip")
     with pytest.raises(TypeError, match="unexpected keyword argument 'from_the_future'"):
         config_from_dict(CIGRLConfig, {"from_the_future": 1})
     with pytest.raises(ValueError, match="no field 'etaa'"):

@@ -23,6 +23,7 @@ from ste_bench.agents.common.checkpoint import results_label
 from ste_bench.agents.common.configs import config_from_dict, merge_overrides
 from ste_bench.agents.common.encoders import GMMBeliefEncoder, GMMFeatures
 from ste_bench.agents.common.env import STEEnv
+from ste_bench.agents.common.env_rules import EnvRules
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.common.rewards import RewardConfig
 from ste_bench.belief.gmm import gmm_state_vector
@@ -96,7 +97,11 @@ def test_a_default_config_records_exactly_the_keys_of_the_committed_manifests():
     cfg = provenance.jsonable(CIGRL().config_dict())
     assert not {"gmm_features", "target_entropy", "ent_coef_init"} & set(cfg)
     assert "scale" not in cfg["reward"] and "inverse_target" not in cfg["curiosity"]
-    assert cfg == json.loads((COMMITTED / "manifest.json").read_text())["agent_config"]  # committed: must exist
+    # The committed checkpoint predates issue 22's protocol: its keys are today's less env_rules (the
+    # one field recorded since, LEGACY_WHEN_ABSENT), and it rebuilds the suite's boundary rule.
+    committed = json.loads((COMMITTED / "manifest.json").read_text())["agent_config"]  # committed: must exist
+    assert {k: v for k, v in cfg.items() if k != "env_rules"} == committed
+    assert config_from_dict(CIGRLConfig, committed) == CIGRLConfig(env_rules=EnvRules())
     # A manifest without the new keys rebuilds the default config; one with them rebuilds the arm.
     assert config_from_dict(CIGRLConfig, cfg) == CIGRLConfig()
     for variant in ("log_std+prev_move", "curiosity_fixed+reward_x0.1", "target_ent_-2+ent_init0.1"):
@@ -115,7 +120,7 @@ def test_default_sb3_arguments_are_those_of_before():
 
 def test_a_committed_checkpoint_still_loads_and_acts():
     planner = CIGRL(checkpoint=COMMITTED)
-    assert planner.cfg == CIGRLConfig() and planner.make_encoder().dim == 26
+    assert planner.cfg == CIGRLConfig(env_rules=EnvRules()) and planner.make_encoder().dim == 26
     headings: list[float] = []
     scenario = frozen_eval_scenarios(SPEC)[0]
     _loop(planner, make_task(SPEC, scenario), scenario, headings=headings, move_limit=2)

@@ -20,9 +20,13 @@ from pathlib import Path
 
 import pytest
 
+from ste_bench.agents.cig_rl import CIGRL
 from ste_bench.agents.common import checkpoint as ckpt
+from ste_bench.agents.common.binding import training_binding
+from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.common.training import training_lock
 from ste_bench.cli import main
+from ste_bench.envs import load_env
 
 ROOT = Path(__file__).resolve().parents[2]
 COMMITTED = ROOT / "results" / "train" / "env1" / "cig_rl" / "short-seed0"
@@ -30,13 +34,16 @@ LOCK = ".ste-bench.lock"
 
 
 def _interrupted_copy(out: Path) -> Path:
-    """``out/train/env1/cig_rl/short-seed0``: the committed checkpoint, its manifest "running"."""
+    """``out/train/env1/cig_rl/short-seed0``: the committed checkpoint, its manifest "running" and bound
+    to today's default config (the committed one was trained before issue 22's protocol, whose
+    boundary rule the default config now names), so ``train`` resumes it as an interrupted training."""
     assert (COMMITTED / ckpt.MODEL_NAME).is_file(), f"the committed checkpoint {COMMITTED} is missing"
     d = out / "train" / "env1" / "cig_rl" / "short-seed0"
     d.parent.mkdir(parents=True)
     shutil.copytree(COMMITTED, d)
     m = json.loads((d / ckpt.MANIFEST_NAME).read_text())
-    (d / ckpt.MANIFEST_NAME).write_text(json.dumps({**m, "status": "running"}))
+    today = training_binding(CIGRL(), load_env("env1"), get_profile("short"), 0)
+    (d / ckpt.MANIFEST_NAME).write_text(json.dumps({**m, **today, "status": "running"}))
     return d
 
 

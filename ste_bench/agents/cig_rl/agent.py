@@ -102,7 +102,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from ..common.configs import check_learner_config
 from ..common.encoders import GMMFeatures
@@ -165,8 +165,11 @@ class CIGRLConfig:
             learner's own states, the actor trained on them alone, no critic (``sac.BehaviourCloningSAC``);
             needs ``imitation_weight`` > 0.
         env_rules: the training env's episode rules where they differ from the env preset's
-            (``common/env_rules.py``: the boundary rule, shared with evaluation; a convergence test and
-            success radius of training).  Empty (the preset's rules) by default.
+            (``common/env_rules.py``): by default the "clip" boundary rule, which the checkpoint is
+            also scored under (the protocol's one rule, docs/design.md section 4; Eq. 19's -5 is paid on
+            each clipped move); a variant may set a convergence test and success radius of training.
+            Always recorded; a manifest from before the protocol has none and rebuilds the suite's rule
+            (``LEGACY_WHEN_ABSENT``, ``common/configs.py``).
     """
 
     net_arch: tuple[int, ...] = (256, 64)
@@ -184,14 +187,15 @@ class CIGRLConfig:
     target_entropy: float | None = None
     ent_coef_init: float = 1.0
     imitation_weight: float = 0.0
-    env_rules: EnvRules = field(default_factory=EnvRules)
+    env_rules: EnvRules = field(default_factory=lambda: EnvRules(boundary="clip"))
     ent_coef_max: float = 0.0
     behaviour_cloning: bool = False
 
     #: Fields added after checkpoints were committed: left out of manifests at their default.
     RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("gmm_features", "target_entropy", "ent_coef_init",
-                                                    "imitation_weight", "env_rules", "ent_coef_max",
-                                                    "behaviour_cloning")
+                                                    "imitation_weight", "ent_coef_max", "behaviour_cloning")
+    #: What a manifest from before issue 22's protocol meant by the absent keys (``common/configs.py``).
+    LEGACY_WHEN_ABSENT: ClassVar[dict[str, Any]] = {"env_rules": EnvRules}
 
     def __post_init__(self) -> None:
         check_learner_config(self)

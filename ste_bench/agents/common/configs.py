@@ -10,6 +10,13 @@ Fields added after checkpoints and results were committed are listed in the data
 while it has its default, so the manifests of a default config keep exactly the keys they had (a
 training folder or results folder stays bound to the same config, ``records.first_difference``), and
 ``config_from_dict`` fills the absent key with that default again.
+
+A field whose default changed after checkpoints were committed (the training protocol of issue 22:
+the boundary rule, exploration in absolute env steps, masked headings) is always recorded, and its
+value before the change is listed in the dataclass's ``LEGACY_WHEN_ABSENT`` (a ClassVar dict of field
+name to value, or to a zero-argument callable for a dataclass value): ``config_from_dict`` fills an
+absent key from there, so a manifest written before the change rebuilds the config it was trained
+with, not today's default.
 """
 
 from __future__ import annotations
@@ -77,7 +84,8 @@ def _plain(value: Any) -> Any:
 
 def config_from_dict(cls: type, data: dict) -> Any:
     """Rebuild a config dataclass from its ``dataclasses.asdict`` form (as stored in a manifest): nested
-    config fields from their dicts, tuple fields from JSON lists; absent keys take their defaults.
+    config fields from their dicts, tuple fields from JSON lists; absent keys take their
+    ``LEGACY_WHEN_ABSENT`` value where the config lists one, else their defaults.
 
     Raises:
         TypeError: ``data`` has a key the config does not know, or is not a dict.
@@ -87,6 +95,9 @@ def config_from_dict(cls: type, data: dict) -> Any:
         raise TypeError(f"{cls.__name__} needs a dict, got {type(data).__name__}")
     hints = typing.get_type_hints(cls)
     kwargs = {}
+    for key, legacy in getattr(cls, "LEGACY_WHEN_ABSENT", {}).items():
+        if key not in data:
+            kwargs[key] = legacy() if callable(legacy) else legacy
     for key, value in data.items():
         tp = hints.get(key)
         if dataclasses.is_dataclass(tp) and isinstance(value, dict):

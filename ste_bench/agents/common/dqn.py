@@ -25,6 +25,11 @@ them in a dataclass of their own, listed after ``DQNSettings`` among the bases (
 GoalSettings)``: the goal settings, then the DQN's, then the config's own).
 
 Importable without torch: ``build_dqn`` takes the model class (``SB3Planner.model_class`` imports it).
+
+The protocol of issue 22 is the default of every DQN agent: epsilon over 50,000 env steps at every
+profile, the "clip" boundary rule in training and evaluation, and only the headings that stay inside
+the area, exploring and greedy (``masking.py``).  Checkpoints trained before it rebuild their own
+settings from their manifests (``DQNSettings.LEGACY_WHEN_ABSENT``).
 """
 
 from __future__ import annotations
@@ -32,15 +37,19 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar
 
+import numpy as np
+
 from .actions import DiscreteHeadings
 from .configs import check_learner_config
 from .env_rules import EnvRules
+from .masking import feasible_heading_mask, masked_argmax
 from .sb3_planner import SB3Planner
 
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
     from stable_baselines3.common.vec_env import VecEnv
 
+    from ...planner import Observation
     from .profiles import TrainingProfile
 
 
@@ -62,12 +71,23 @@ class DQNSettings:
             10,000 (a default for Atari's 10M steps: the ``short`` profile's 150,000 steps would copy
             it only 15 times).
         exploration_fraction, exploration_initial_eps, exploration_final_eps: the epsilon-greedy
-            schedule, linear from initial to final over that fraction of the training steps (SB3's
-            defaults: 1.0 -> 0.05 over the first 10 %); epsilon is the probability of an exploratory
-            action.
+            schedule, linear from initial to final (SB3's: 1.0 -> 0.05); epsilon is the probability of
+            an exploratory action.  ``exploration_fraction`` (a share of the run's own budget, SB3's
+            0.1) sets its length only when ``exploration_steps`` is 0: the schedule of the checkpoints
+            trained before issue 22.
+        exploration_steps: env steps over which epsilon decays (50,000, the same at every profile: a
+            third of ``short``; ``paper`` explores over its first ~170 of 80,000 episodes, as ``short``
+            does); 0 = ``exploration_fraction`` of the run.
         env_rules: the training env's episode rules where they differ from the env preset's
-            (``env_rules.py``: the boundary rule, shared with evaluation; a convergence test and success
-            radius of training); empty by default, and then left out of manifests (``RECORDED_WHEN_SET``).
+            (``env_rules.py``): by default the "clip" boundary rule, which the checkpoint is also scored
+            under (the protocol's one rule, docs/design.md section 4); a variant may set a convergence
+            test and success radius of training too.
+        mask_infeasible: choose only among the headings whose move stays inside the area, exploring and
+            greedy, in training and evaluation (``masking.py``); True by default.
+
+    ``LEGACY_WHEN_ABSENT``: a manifest written before issue 22's protocol has none of the last three
+    keys and rebuilds the config it was trained with (fraction-based epsilon, the suite's boundary rule,
+    no mask; ``configs.py``).
     """
 
     n_headings: int = 8
@@ -80,16 +100,20 @@ class DQNSettings:
     exploration_fraction: float = 0.1
     exploration_initial_eps: float = 1.0
     exploration_final_eps: float = 0.05
-    env_rules: EnvRules = field(default_factory=EnvRules)
+    env_rules: EnvRules = field(default_factory=lambda: EnvRules(boundary="clip"))
+    exploration_steps: int = 50_000
+    mask_infeasible: bool = True
 
-    #: Fields added after checkpoints were committed: left out of manifests at their default.
-    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("env_rules",)
+    #: What a manifest from before issue 22's protocol meant by the absent keys (``configs.py``).
+    LEGACY_WHEN_ABSENT: ClassVar[dict[str, Any]] = {"env_rules": EnvRules, "exploration_steps": 0,
+                                                    "mask_infeasible": False}
 
 
 def check_dqn_config(cfg: Any) -> None:
     """The ranges of a DQN planner's config, for its ``__post_init__``: ``n_headings`` an integer >= 2,
     ``check_learner_config``'s (``net_arch``, ``learning_rate``, ``gamma``, ``encoder``), the update
-    counts >= 1, ``exploration_fraction`` in (0, 1] and 0 <= final <= initial eps <= 1.  Raises
+    counts >= 1, ``exploration_steps`` an integer >= 0, ``exploration_fraction`` in (0, 1] and
+    0 <= final <= initial eps <= 1.  Raises
     ValueError naming the field (the first bad one, in that order)."""
     if isinstance(cfg.n_headings, bool) or not (isinstance(cfg.n_headings, int) and cfg.n_headings >= 2):
         raise ValueError(f"n_headings={cfg.n_headings!r} must be an integer >= 2")
@@ -97,6 +121,10 @@ def check_dqn_config(cfg: Any) -> None:
     if cfg.train_freq < 1 or cfg.gradient_steps < 1 or cfg.target_update_interval < 1:
         raise ValueError(f"train_freq={cfg.train_freq}, gradient_steps={cfg.gradient_steps} and "
                          f"target_update_interval={cfg.target_update_interval} must be >= 1")
+    if isinstance(cfg.exploration_steps, bool) or not (isinstance(cfg.exploration_steps, int)
+                                                        and cfg.exploration_steps >= 0):
+        raise ValueError(f"exploration_steps={cfg.exploration_steps!r} must be an integer >= 0 "
+                         "(0: exploration_fraction of the run)")
     if not 0 < cfg.exploration_fraction <= 1:
         raise ValueError(f"exploration_fraction={cfg.exploration_fraction} must lie in (0, 1]")
     if not 0 <= cfg.exploration_final_eps <= cfg.exploration_initial_eps <= 1:
@@ -104,18 +132,28 @@ def check_dqn_config(cfg: Any) -> None:
                          f"initial ({cfg.exploration_initial_eps}) <= 1")
 
 
+def exploration_fraction(cfg: DQNSettings, profile: TrainingProfile) -> float:
+    """SB3's ``exploration_fraction`` that makes epsilon decay over ``cfg.exploration_steps`` env steps
+    (``cfg.exploration_fraction`` when that is 0).  Exact in env steps: a training (and its resumes)
+    runs SB3 to ``profile.total_steps``, SB3's ``_total_timesteps`` (``training._learn``)."""
+    if not cfg.exploration_steps:
+        return cfg.exploration_fraction
+    return min(1.0, cfg.exploration_steps / profile.total_steps)
+
+
 def build_dqn(model_class: type[BaseAlgorithm], cfg: DQNSettings, vec_env: VecEnv, profile: TrainingProfile,
               seed: int, **extra: Any) -> BaseAlgorithm:
-    """A fresh ``model_class`` (SB3's DQN or a subclass) on ``vec_env`` with ``cfg``'s learner settings
-    and the profile's buffer, batch and warm-up; MLP policy, CPU, silent.  ``extra`` goes to the class
-    as well (a subclass's own arguments, e.g. AID-RL's ``explore``)."""
+    """A fresh ``model_class`` (``masking.MaskedDQN`` or a subclass) on ``vec_env`` with ``cfg``'s learner
+    settings and the profile's buffer, batch and warm-up; MLP policy, CPU, silent.  ``extra`` goes to
+    the class as well (a subclass's own arguments, e.g. AID-RL's ``explore``)."""
     return model_class(
         "MlpPolicy", vec_env, learning_rate=cfg.learning_rate, buffer_size=profile.buffer_size,
         learning_starts=profile.learning_starts, batch_size=profile.batch_size, gamma=cfg.gamma,
         train_freq=cfg.train_freq, gradient_steps=cfg.gradient_steps,
-        target_update_interval=cfg.target_update_interval, exploration_fraction=cfg.exploration_fraction,
+        target_update_interval=cfg.target_update_interval, exploration_fraction=exploration_fraction(cfg, profile),
         exploration_initial_eps=cfg.exploration_initial_eps, exploration_final_eps=cfg.exploration_final_eps,
-        policy_kwargs={"net_arch": list(cfg.net_arch)}, seed=seed, device="cpu", verbose=0, **extra,
+        policy_kwargs={"net_arch": list(cfg.net_arch)}, seed=seed, device="cpu", verbose=0,
+        mask_infeasible=cfg.mask_infeasible, **extra,
     )
 
 
@@ -129,14 +167,30 @@ class DQNPlanner(SB3Planner):
     ``variant``: the training variant, a loaded checkpoint bringing its own; the evaluation options).
     """
 
-    model_path = "stable_baselines3:DQN"
+    model_path = "ste_bench.agents.common.masking:MaskedDQN"
     cfg: DQNSettings
 
     def actions(self) -> DiscreteHeadings:
         return DiscreteHeadings(self.cfg.n_headings)
 
+    def action_mask(self, obs: Observation) -> np.ndarray | None:
+        """The feasible headings at ``obs.position`` when the config masks them (``masking.py``)."""
+        if not self.cfg.mask_infeasible:
+            return None
+        return feasible_heading_mask(self.task, obs.position, self.cfg.n_headings)
+
+    def policy_action(self, state: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        """The greedy heading index; over the feasible headings when ``mask`` is given."""
+        if mask is None:
+            return super().policy_action(state)
+        import torch as th
+
+        with th.no_grad():
+            q = self.policy.q_net(th.as_tensor(state).unsqueeze(0)).cpu().numpy()[0]
+        return np.array(masked_argmax(q, mask))
+
     def build_model(self, vec_env: VecEnv, profile: TrainingProfile, seed: int) -> BaseAlgorithm:
         return build_dqn(self.model_class, self.cfg, vec_env, profile, seed)
 
 
-__all__ = ["DQNPlanner", "DQNSettings", "build_dqn", "check_dqn_config"]
+__all__ = ["DQNPlanner", "DQNSettings", "build_dqn", "check_dqn_config", "exploration_fraction"]

@@ -368,7 +368,8 @@ class SB3Planner(LearnedPlanner):
         # encoders that feed the previous move (CIG-RL's ``prev_move`` variant); ignored by the others.
         state = self.encoder.encode(obs.belief, obs.position, last_heading=self._last_heading)
         if self.action == "deterministic":
-            action = self.policy_action(state)
+            mask = self.action_mask(obs)
+            action = self.policy_action(state) if mask is None else self.policy_action(state, mask)
         elif self.action == "stochastic":
             action = self.sample_action(state)
         else:
@@ -378,6 +379,11 @@ class SB3Planner(LearnedPlanner):
             heading = nearest_feasible_heading(self.task, obs.position, heading)
         self._last_heading = heading
         return heading
+
+    def action_mask(self, obs: Observation) -> np.ndarray | None:
+        """The actions the deterministic policy may choose at ``obs`` (a bool array over a discrete
+        action set), or None: every action (the default; ``DQNPlanner`` masks the headings that leave)."""
+        return None
 
     def policy_action(self, state: np.ndarray) -> np.ndarray:
         """The policy's deterministic action for one observation, as the policy outputs it: SB3's

@@ -109,7 +109,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -154,8 +154,13 @@ class MVGRDDPGConfig:
         buffer_size, batch_size: replay capacity and minibatch (1e5, 128), each capped by the profile's.
         train_freq, gradient_steps: one gradient step per env step.
         seq_len: steps per sampled window (1: Park's ``blength``).
-        exploration_fraction: share of the training steps over which the noise std decays to 0 (0.1).
+        exploration_fraction: share of the training steps over which the noise std decays to 0 (0.1);
+            used only when ``exploration_steps`` is 0 (the checkpoints trained before issue 22).
         exploration_initial_std: noise std at the start, in units of a (1.0: Park's noise level 1).
+        exploration_steps: env steps over which the std decays to its floor (50,000, the same at every
+            profile, as the DQN agents' epsilon); 0 = ``exploration_fraction`` of the run.
+        exploration_final_std: the std's floor after the decay (0.1 in units of a: a heading std of
+            18 degrees; the 0.05 of the DQN agents' epsilon in kind), so the agent keeps exploring.
         final_layer_init: the output layers' U(-x, x) initialisation (3e-3).
         encoder: ``"mvg"``, the 28-value state of ``MVGEncoder`` (the only one).
         gmm_components: GMM components over particle (x, y) (3).
@@ -164,7 +169,11 @@ class MVGRDDPGConfig:
         wind_speed_max: wind speed normalisation, V / wind_speed_max (20 m/s).
         reward: ``MVGReward``.
         env_rules: the training env's episode rules where they differ from the env preset's
-            (``common/env_rules.py``; the ``park_env`` variant sets Park's); empty by default.
+            (``common/env_rules.py``): by default the "clip" boundary rule, which the checkpoint is
+            also scored under (the protocol's one rule); the ``park_env`` variant sets Park's.
+
+    ``LEGACY_WHEN_ABSENT``: a manifest written before issue 22's protocol (no ``env_rules``, no
+    ``exploration_steps``) rebuilds the config it was trained with (``common/configs.py``).
     """
 
     net_arch: tuple[int, ...] = (256, 64)
@@ -188,10 +197,13 @@ class MVGRDDPGConfig:
     conc_max: float = 100.0
     wind_speed_max: float = 20.0
     reward: MVGReward = field(default_factory=MVGReward)
-    env_rules: EnvRules = field(default_factory=EnvRules)
+    env_rules: EnvRules = field(default_factory=lambda: EnvRules(boundary="clip"))
+    exploration_steps: int = 50_000
+    exploration_final_std: float = 0.1
 
-    #: Fields added after checkpoints were committed: left out of manifests at their default.
-    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("env_rules",)
+    #: What a manifest from before issue 22's protocol meant by the absent keys (``common/configs.py``).
+    LEGACY_WHEN_ABSENT: ClassVar[dict[str, Any]] = {"env_rules": EnvRules, "exploration_steps": 0,
+                                                    "exploration_final_std": 0.0}
 
     def __post_init__(self) -> None:
         if not (self.net_arch and all(isinstance(n, int) and not isinstance(n, bool) and n >= 1
@@ -214,6 +226,14 @@ class MVGRDDPGConfig:
             raise ValueError(f"exploration_fraction={self.exploration_fraction} must lie in (0, 1]")
         if not (math.isfinite(self.exploration_initial_std) and self.exploration_initial_std >= 0):
             raise ValueError(f"exploration_initial_std={self.exploration_initial_std} must be a finite number >= 0")
+        if isinstance(self.exploration_steps, bool) or not (isinstance(self.exploration_steps, int)
+                                                            and self.exploration_steps >= 0):
+            raise ValueError(f"exploration_steps={self.exploration_steps!r} must be an integer >= 0 "
+                             "(0: exploration_fraction of the run)")
+        if not (math.isfinite(self.exploration_final_std)
+                and 0 <= self.exploration_final_std <= self.exploration_initial_std):
+            raise ValueError(f"exploration_final_std={self.exploration_final_std} must lie in "
+                             f"[0, exploration_initial_std={self.exploration_initial_std}]")
         if self.encoder != "mvg":
             raise ValueError(f"encoder={self.encoder!r}: MVG-RDDPG has one state, 'mvg'")
         if not self.recurrent and self.seq_len != 1:
@@ -370,7 +390,9 @@ def _make_env_class():
 #: (``eps = 8.0``).  Evaluation scores it under the same clip rule and the suite's own stop rule.
 PARK_ENV = {"env_rules": {"boundary": "clip", "convergence_metric": "normalised_std", "convergence_threshold": 0.05,
                           "train_success_radius": 8.0},
-            "reward": {"out_of_area_penalty": 0.0}}
+            "reward": {"out_of_area_penalty": 0.0},
+            # Park's noise schedule: a share of the run (epsilon_rate 0.1 of max_episodes x 300 steps), to 0.
+            "exploration_steps": 0, "exploration_final_std": 0.0}
 
 
 # --------------------------------------------------------------------------------------------- planner
@@ -411,6 +433,7 @@ class MVGRDDPG(SB3Planner):
             batch_size=min(cfg.batch_size, profile.batch_size), tau=cfg.tau, gamma=cfg.gamma,
             train_freq=cfg.train_freq, gradient_steps=cfg.gradient_steps, seq_len=cfg.seq_len,
             exploration_fraction=cfg.exploration_fraction, exploration_initial_std=cfg.exploration_initial_std,
+            exploration_steps=cfg.exploration_steps, exploration_final_std=cfg.exploration_final_std,
             policy_kwargs={"net_arch": list(cfg.net_arch), "gru_hidden": cfg.gru_hidden, "recurrent": cfg.recurrent,
                            "final_layer_init": cfg.final_layer_init},
             seed=seed, device="cpu", verbose=0,

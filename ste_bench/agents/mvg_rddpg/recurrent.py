@@ -335,6 +335,9 @@ class RecurrentDDPG(OffPolicyAlgorithm):
         seq_len: L, steps per sampled window (Park: 1).
         exploration_fraction: share of the training steps over which the noise std decays to 0.
         exploration_initial_std: the noise std at the start (in units of a: 1 is a heading std of pi).
+        exploration_steps: when > 0, the noise std decays linearly over this many env steps, whatever
+            the budget (and ``exploration_fraction`` is unused); 0: over ``exploration_fraction``.
+        exploration_final_std: the std's floor, reached at the end of the decay and kept (0: none).
         policy_kwargs: ``RecurrentDDPGPolicy``'s ``net_arch``, ``gru_hidden``, ``recurrent``, ``final_layer_init``.
         Every other argument is SB3's ``OffPolicyAlgorithm``'s.
 
@@ -357,11 +360,14 @@ class RecurrentDDPG(OffPolicyAlgorithm):
                  learning_starts: int = 100, batch_size: int = 128, tau: float = 1e-4, gamma: float = 0.95,
                  train_freq: int = 1, gradient_steps: int = 1, seq_len: int = 1,
                  exploration_fraction: float = 0.1, exploration_initial_std: float = 1.0,
+                 exploration_steps: int = 0, exploration_final_std: float = 0.0,
                  policy_kwargs: dict[str, Any] | None = None, seed: int | None = None,
                  device: th.device | str = "cpu", verbose: int = 0, _init_setup_model: bool = True):
         self.seq_len = int(seq_len)
         self.exploration_fraction = float(exploration_fraction)
         self.exploration_initial_std = float(exploration_initial_std)
+        self.exploration_steps = int(exploration_steps)
+        self.exploration_final_std = float(exploration_final_std)
         policy_kwargs = {**(policy_kwargs or {}), "actor_learning_rate": float(actor_learning_rate)}
         super().__init__(
             policy, env, learning_rate, buffer_size=buffer_size, learning_starts=learning_starts,
@@ -425,8 +431,14 @@ class RecurrentDDPG(OffPolicyAlgorithm):
         return out
 
     def exploration_std(self) -> float:
-        """sigma_k = sigma_0 max(1 - (k / K) / fraction, 0): linear decay over the first ``exploration_fraction``
-        of the K training steps (SB3's ``_total_timesteps``; k = ``num_timesteps``)."""
+        """With ``exploration_steps`` N > 0: sigma_k = sigma_f + (sigma_0 - sigma_f) max(1 - k / N, 0), a
+        linear decay over N env steps to the floor sigma_f (k = ``num_timesteps``).  With N = 0 (models
+        saved before it existed load so): sigma_k = sigma_0 max(1 - (k / K) / fraction, 0) over the first
+        ``exploration_fraction`` of the K training steps (SB3's ``_total_timesteps``)."""
+        steps = getattr(self, "exploration_steps", 0)
+        if steps > 0:
+            floor = getattr(self, "exploration_final_std", 0.0)
+            return floor + (self.exploration_initial_std - floor) * max(1.0 - self.num_timesteps / steps, 0.0)
         total = max(int(self._total_timesteps), 1)
         progress = self.num_timesteps / total
         return self.exploration_initial_std * max(1.0 - progress / self.exploration_fraction, 0.0)
