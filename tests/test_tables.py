@@ -117,6 +117,26 @@ def test_a_better_profile_becomes_the_main_row(tmp_path):
     assert "(env1: `env1/cig_rl__paper`;" in out["table3.md"]  # the reference follows the main row
 
 
+def test_a_main_row_never_pools_seeds_trained_under_two_protocols(tmp_path):
+    """Seed 1 retrained under issue 22's protocol (its agent config names env_rules): the main row is
+    that seed alone, seed 0 (trained before) becomes an explanatory row, and the note names no main
+    row of env1 as trained before the protocol."""
+    import json
+
+    root = tmp_path / "res"
+    shutil.copytree(FIXTURE, root)
+    d = root / "env1" / "cig_rl__short-seed1"
+    m = json.loads((d / "manifest.json").read_text())
+    m["config"]["planner"]["config"]["agent_config"]["env_rules"] = {"boundary": "clip"}
+    (d / "manifest.json").write_text(json.dumps(m))
+    t3 = T.build(root, T.load_paper(PAPER), skip_bad=True)["table3.md"]
+    cig = next(x for x in t3.splitlines() if x.startswith("| CIG-RL |"))
+    assert "short, seed 1" in cig and "seeds 0-1" not in cig
+    assert "| `cig_rl__short` |" in t3  # seed 0, trained before, is an explanatory row now
+    note = next(x for x in t3.splitlines() if "trained before issue 22's protocol" in x)
+    assert "`env1/" not in note and "`env2/cig_rl__short`" in note
+
+
 def test_missing_and_undefined_cells():
     assert md_cell(Ours(None)) == "—" and tex_cell(Ours(None)) == "---"
     nan = Estimate(math.nan, math.nan, math.nan, 0)

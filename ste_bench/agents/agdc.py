@@ -60,22 +60,27 @@ no border penalty); the other is noted where it differs (4 axis moves, 700 parti
 * **Boundary rule**
     - **Public**: Shi's env clips the position at the edge and the move counts, with no penalty (the
       other version: -50); the episode goes on.
-    - **Ours**: the suite's by default: in training the move is refused (the agent stays, senses
-      again, pays its -1 step reward) and the episode goes on; in evaluation the runner ends the
-      episode as a failure (``out_of_area``).  ``shi_env`` (``env_rules.boundary = "clip"``,
-      ``common/env_rules.py``) is Shi's rule: the position clipped at the edge, the move counting, -1
-      the only cost (Shi's reward replaces the env's, so its -5 never shows), in training and in
-      evaluation (a checkpoint trained under clip is scored under clip).
-    - **Why**: the default keeps AGDC's rows on the rule of the other learned rows of Table III
-      (``pc_dqn.py`` says why training refuses and evaluation ends); ``shi_env`` measures what Shi's
-      rule changes.  Under Shi's reward a refused and a clipped move cost the same; what differs is
-      whether the agent slides along the edge.
+    - **Ours**: the protocol's one rule (``env_rules.boundary = "clip"``, ``common/env_rules.py``):
+      the position is clipped at the edge and the move counts, in training and in evaluation (the
+      checkpoint is scored under the rule it trained with); such a move costs what every step costs
+      (Shi's -1; Shi's reward replaces the env's -5).  With the heading mask (Exploration) the agent
+      never makes one.  Checkpoints trained before issue 22 trained under the refusal (the agent stays, senses again,
+      gets the penalty) and are scored under ``out_of_area`` (the episode ends as a failure).
+      ``shi_env`` is Shi's agent as its code has it: the same clip rule without the mask (a heading
+      that gets clipped may be chosen) and epsilon over 10 % of the run.
+    - **Why**: as PC-DQN's (``pc_dqn.py``): one rule for training and evaluation, Shi's own; the mask
+      is ours (``shi_env`` measures what it changes).
 * **Exploration**
     - **Public**: random exploration (the CIG-RL paper, Sec. I-II); the schedule is not public.
-    - **Ours**: SB3's DQN: uniform random actions for the profile's warm-up (5,000 env steps at
-      ``short``), epsilon linear from 1.0 to 0.05 over the first 10 % of the training steps (about the
-      first 50 episodes at ``short``), 0.05 after; greedy in evaluation (the detector still stops).
-    - **Why**: SB3's defaults, as for PC-DQN: the schedule is unknown.
+    - **Ours** (issue 22's protocol, ``common/dqn.py``): SB3's DQN with uniform random actions for the
+      profile's warm-up (``learning_starts``, 5,000 env steps at ``short``), then epsilon linear from
+      1.0 to 0.05 over the first 50,000 env steps (``exploration_steps``, the same at every profile: a
+      third of ``short``, about 170 episodes), 0.05 after; every exploratory and greedy action is drawn
+      only from the headings that stay inside (``mask_infeasible``, ``common/masking.py``); greedy
+      (masked) in evaluation, where the detector still stops.  Checkpoints trained before issue 22
+      decayed epsilon over 10 % of the run (15,000 steps at ``short``) without a mask
+      (``LEGACY_WHEN_ABSENT``).
+    - **Why**: as PC-DQN's: the schedule is unknown.
 * **Learner**: stable-baselines3's DQN with PC-DQN's settings (FC 256 -> 64, the CIG-RL Table II
   size, so the learned baselines differ in method rather than capacity; lr 1e-4, a gradient step
   every 4 env steps, target copy every 1,000 env steps, the epsilon schedule above: the random

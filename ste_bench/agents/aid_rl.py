@@ -45,25 +45,27 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
     - **Why**: the paper's rules, read as PC-DQN's card says; one rule for every row of a table.
 * **Boundary rule**
     - **Public**: not public.
-    - **Ours**: the suite's: in training a move out of the area is refused (the agent stays, senses
-      again, gets -5) and the episode goes on; in evaluation the runner ends the episode as a failure
-      (``out_of_area``).  Entrotaxis's exploratory actions exclude such moves (a uniform action when
-      every move would leave), so only a greedy Q action meets the rule.  ``env_rules.boundary =
-      "clip"`` (``common/env_rules.py``) clips at the edge instead, in training and evaluation alike; no
-      AID-RL variant sets it.
-    - **Why**: as PC-DQN's (``pc_dqn.py``): a terminating training rule teaches leaving as an escape;
-      in evaluation the rule is every planner's.
+    - **Ours**: the protocol's one rule (``env_rules.boundary = "clip"``, ``common/env_rules.py``):
+      the position is clipped at the edge and the move counts, in training and in evaluation (the
+      checkpoint is scored under the rule it trained with); the training env pays the agent's
+      boundary penalty (-5) on such a move.  With the heading mask (Exploration) the agent never makes one.
+      Checkpoints trained before issue 22 trained under the refusal (the agent stays, senses again,
+      gets the penalty) and are scored under ``out_of_area`` (the episode ends as a failure).
+      Entrotaxis's exploratory actions exclude such moves already; the mask covers the greedy ones.
+    - **Why**: as PC-DQN's (``pc_dqn.py``): one rule for training and evaluation, the public codes'.
 * **Exploration** (the method)
     - **Public**: Entrotaxis in place of epsilon-random actions; when to explore is not public.
     - **Ours** (``EntrotaxisDQN``, SB3's DQN changed only in how an exploratory action is chosen):
       where SB3 takes a uniform random action (every warm-up step, 5,000 env steps at ``short``, and
-      afterwards with probability epsilon, 1 -> 0.05 over the first 10 % of training, about the first
-      50 episodes at ``short``), AID-RL takes the Entrotaxis action: the heading whose next reading has
-      the largest predictive entropy H(Z) under the belief (Hutchinson et al. 2018), from the suite's
-      Entrotaxis planner (``baselines/entrotaxis.py``: H(Z) on the decision's reading grid,
-      ``belief/information.py``; the candidate rule of ``baselines/greedy.py``, ties broken by a seeded
-      rng) on the training env's current belief (``STEEnv.planner_observation``).
-      Evaluation is the greedy Q action.  ``uniform_explore`` restores the random action.
+      afterwards with probability epsilon, 1 -> 0.05 over the first 50,000 env steps at every profile,
+      issue 22's protocol; 10 % of the run for checkpoints trained before), AID-RL takes the Entrotaxis
+      action: the heading whose next reading has the largest predictive entropy H(Z) under the belief
+      (Hutchinson et al. 2018), from the suite's Entrotaxis planner (``baselines/entrotaxis.py``: H(Z)
+      on the decision's reading grid, ``belief/information.py``; the candidate rule of
+      ``baselines/greedy.py``, ties broken by a seeded rng) on the training env's current belief
+      (``STEEnv.planner_observation``).  The greedy Q action, in training and in evaluation, is taken
+      over the headings that stay inside (``mask_infeasible``, ``common/masking.py``).
+      ``uniform_explore`` restores the (masked) uniform random action.
     - **Why**: the method's exploration, on SB3's schedule (when to explore is not public, so the
       DQN baselines share it); reusing the suite's Entrotaxis makes the explorer the planner that
       Table III scores.

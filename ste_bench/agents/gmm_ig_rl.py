@@ -57,20 +57,24 @@ aspect: what the sources do (**Public**), what this code does (**Ours**), and **
 * **Boundary rule**
     - **Public**: not public (if it is the lab's gym_ste_v2, not confirmed: the position clipped at the
       edge with no penalty, as in MVG-RDDPG's env).
-    - **Ours**: the suite's: in training a move out of the area is refused (the agent stays, senses
-      again, gets -5) and the episode goes on; in evaluation the runner ends the episode as a failure
-      (``out_of_area``).  ``env_rules.boundary = "clip"`` (``common/env_rules.py``) clips at the edge
-      instead, in training and evaluation alike; no GMM IG-RL variant sets it.
-    - **Why**: as PC-DQN's (``pc_dqn.py``): a terminating training rule teaches leaving as an escape;
-      in evaluation the rule is every planner's.
+    - **Ours**: the protocol's one rule (``env_rules.boundary = "clip"``, ``common/env_rules.py``):
+      the position is clipped at the edge and the move counts, in training and in evaluation (the
+      checkpoint is scored under the rule it trained with); the training env pays the agent's
+      boundary penalty (-5) on such a move.  With the heading mask (Exploration) the agent never makes one.
+      Checkpoints trained before issue 22 trained under the refusal (the agent stays, senses again,
+      gets the penalty) and are scored under ``out_of_area`` (the episode ends as a failure).
+    - **Why**: as PC-DQN's (``pc_dqn.py``): one rule for training and evaluation, the public codes'.
 * **Exploration**
     - **Public**: not public; the CIG-RL paper (Sec. II) says it relies "primarily on uncertainty
       reduction without an effective exploration".
-    - **Ours**: SB3's DQN: uniform random actions for the profile's warm-up (5,000 env steps at
-      ``short``), epsilon linear from 1.0 to 0.05 over the first 10 % of the training steps (about the
-      first 50 episodes at ``short``), 0.05 after; greedy in evaluation.
-    - **Why**: SB3's defaults, as for PC-DQN; the information-gain reward, not the exploration, is
-      the method.
+    - **Ours** (issue 22's protocol, ``common/dqn.py``): SB3's DQN with uniform random actions for the
+      profile's warm-up (``learning_starts``, 5,000 env steps at ``short``), then epsilon linear from
+      1.0 to 0.05 over the first 50,000 env steps (``exploration_steps``, the same at every profile: a
+      third of ``short``, about 170 episodes), 0.05 after; every exploratory and greedy action is drawn
+      only from the headings that stay inside (``mask_infeasible``, ``common/masking.py``); greedy
+      (masked) in evaluation.  Checkpoints trained before issue 22 decayed epsilon over 10 % of the run
+      (15,000 steps at ``short``) without a mask (``LEGACY_WHEN_ABSENT``).
+    - **Why**: as PC-DQN's; the information-gain reward, not the exploration, is the method.
 * **Learner**: stable-baselines3's DQN with PC-DQN's settings (``common/dqn.py``): FC 256 -> 64 (the
   CIG-RL Table II size), lr 1e-4, one gradient step every 4 env steps, target copy every 1,000 env
   steps, the epsilon schedule above; buffer, batch and warm-up from the training profile.  Why: none is

@@ -50,23 +50,28 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
 * **Boundary rule**
     - **Public**: not public (the CIG-RL paper's Eq. 20 pays -5 "outside search boundary" and does not
       say whether the move is made or the episode ends).
-    - **Ours**: the suite's (``EnvSpec.boundary = "suite"``): in training the move is refused (the
-      agent stays, senses again, gets -5) and the episode goes on; in evaluation the runner ends the
-      episode as a failure (``out_of_area``).  ``env_rules.boundary = "clip"`` (``common/env_rules.py``)
-      clips the position at the edge and the move counts (still -5 in training, unless the reward's
-      ``out_of_area_penalty`` is 0), in training and evaluation alike; no PC-DQN variant sets it.
-    - **Why**: ending the training episode there made leaving an escape from the negative step
-      rewards (our first training with that rule learned to leave within ~6 steps;
-      ``common/rewards.py``); in evaluation a planner that leaves has abandoned the search, and the
-      rule is every planner's.
+    - **Ours**: the protocol's one rule (``env_rules.boundary = "clip"``, ``common/env_rules.py``):
+      the position is clipped at the edge and the move counts, in training and in evaluation (the
+      checkpoint is scored under the rule it trained with); the training env pays the agent's
+      boundary penalty (-5) on such a move.  With the heading mask (Exploration) the agent never makes one.
+      Checkpoints trained before issue 22 trained under the refusal (the agent stays, senses again,
+      gets the penalty) and are scored under ``out_of_area`` (the episode ends as a failure).
+    - **Why**: one rule for training and evaluation (issue 22), the rule of the public STE codes
+      (Park's, Shi's); ending the training episode at the edge made leaving an escape from the
+      negative step rewards (a first training with that rule learned to leave within ~6 steps;
+      ``common/rewards.py``), and the mask keeps a clipped move from being an action the Q-network
+      must learn to avoid.
 * **Exploration**
     - **Public**: random, epsilon-greedy; the schedule is not public.
-    - **Ours**: SB3's DQN: uniform random actions for the profile's warm-up (``learning_starts``,
-      5,000 env steps at ``short``), epsilon linear from 1.0 to 0.05 over the first 10 % of the training
-      steps (SB3's ``exploration_fraction``), 0.05 after; greedy in evaluation.  At ``short``
-      (150,000 env steps) 10 % is about the first 50 episodes.
-    - **Why**: SB3's defaults, the schedule being unknown; a fraction of the budget gives every
-      profile the same share (absolute schedules are not implemented).
+    - **Ours** (issue 22's protocol, ``common/dqn.py``): SB3's DQN with uniform random actions for the
+      profile's warm-up (``learning_starts``, 5,000 env steps at ``short``), then epsilon linear from
+      1.0 to 0.05 over the first 50,000 env steps (``exploration_steps``, the same at every profile: a
+      third of ``short``, about 170 episodes), 0.05 after; every exploratory and greedy action is drawn
+      only from the headings that stay inside (``mask_infeasible``, ``common/masking.py``); greedy
+      (masked) in evaluation.  Checkpoints trained before issue 22 decayed epsilon over 10 % of the run
+      (15,000 steps at ``short``) without a mask (``LEGACY_WHEN_ABSENT``).
+    - **Why**: SB3's epsilon-greedy, the schedule being unknown; over a share of the run (SB3's 10 %)
+      exploration ended after ~50 of ~500 ``short`` episodes, so the protocol fixes it in env steps.
 * **Learner**: stable-baselines3's DQN (an online and a target network with a hard target update, Huber
   loss, epsilon-greedy; ``common/dqn.py``, the setting of all four DQN baselines).  Its target is the
   plain max over the target network, not Double DQN's (the online network choosing the action); PC-DQN's

@@ -78,6 +78,13 @@ class Folder:
     def n(self) -> int:
         return len(self.df)
 
+    @property
+    def pre_protocol(self) -> bool:
+        """A learned folder whose checkpoint was trained before issue 22's protocol: its agent config
+        names no ``env_rules`` (``agents/common/env_rules.py``: trained under the suite's refusal,
+        scored under ``out_of_area``, exploration over 10 % of the run)."""
+        return self.learned and "env_rules" not in (self.planner_config.get("agent_config") or {})
+
 
 def _rule_of(spec: dict) -> tuple[str, float]:
     return str(spec.get("convergence_metric")), float(spec.get("convergence_threshold", "nan"))

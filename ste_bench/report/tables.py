@@ -192,7 +192,10 @@ class Builder:
                  if f.learned and f.planner == planner and ok(f.trained_variant) and f.trained_env == env]
         for profile in PROFILE_ORDER:
             chosen: dict[int, Folder] = {}
-            for f in sorted((f for f in cands if f.profile == profile), key=lambda f: (f.seed, f.leaf)):
+            here = [f for f in cands if f.profile == profile]
+            if any(not f.pre_protocol for f in here):  # never pool seeds trained under two protocols
+                here = [f for f in here if not f.pre_protocol]
+            for f in sorted(here, key=lambda f: (f.seed, f.leaf)):
                 chosen.setdefault(f.seed, f)  # one folder per seed (another label of a seed stays explanatory)
             if chosen:
                 return tuple(chosen[s] for s in sorted(chosen))
@@ -423,6 +426,13 @@ class Builder:
         ]
         notes += [f"`{leaf}`: {line}." for leaf, line in EXPLAINED_ROWS.items()]
         notes += [f"{line} (read from its manifest)." for line in explained]
+        old = sorted({f.rel for key, _ in PAPER_PLANNERS for env in envs for f in self.main_group(rule, env, key)
+                      if f.pre_protocol})
+        if old:
+            notes.append("Rows from checkpoints trained before issue 22's protocol (the move out of the area refused "
+                         "in training and the episode ended `out_of_area` in evaluation; epsilon or action noise "
+                         "over the first 10 % of the run; no heading mask), not yet retrained under it: "
+                         + ", ".join(f"`{r}`" for r in old) + " (docs/learned_planners.md, section 1).")
         b.table = Table("table3", "Table III: comparison with existing methods (ours beside the paper's)",
                         "SR (%) and MTD (m) per environment; our value with its 95 % interval and count, the "
                         "paper's beside it.", self._groups(envs, metrics, True), sections, notes,

@@ -1,6 +1,7 @@
 """A learned planner's own episode rules (``agents.common.env_rules``): the "clip" boundary rule in the
-training env, ``EnvRules`` in the configs (recorded only when a variant sets them), the training env
-spec of ``park_env`` / ``shi_env``, and a checkpoint scored under the rule it was trained with."""
+training env, ``EnvRules`` in the configs ("clip" by default, always recorded; absent: the suite's
+rule), the training env spec of ``park_env`` / ``shi_env``, and a checkpoint scored under the rule it
+was trained with."""
 
 from __future__ import annotations
 

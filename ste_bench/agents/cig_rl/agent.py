@@ -37,16 +37,17 @@ aspect: what the paper gives (**Public**), what this code does (**Ours**), and *
 * **Boundary rule**
     - **Public**: Eq. 20 pays -5 "outside search boundary"; whether the move is made or the episode
       ends is not said, and Sec. V-A names only the step limit and convergence as ends.
-    - **Ours**: the suite's (``EnvSpec.boundary = "suite"``): in training the move is refused (the
-      agent stays, senses again, gets -5) and the episode goes on; in evaluation the runner ends the
-      episode as a failure (``out_of_area``).  ``env_rules.boundary = "clip"`` (``common/env_rules.py``)
-      clips the position at the edge and the move counts (-5 still paid in training), in training and
-      in evaluation alike (a checkpoint trained under clip is scored under clip); no variant sets it.
+    - **Ours**: the protocol's one rule (issue 22; ``env_rules.boundary = "clip"``,
+      ``common/env_rules.py``): the position is clipped at the edge and the move counts, with Eq. 20's
+      -5 in training, in training and in evaluation alike (a checkpoint is scored under the rule it
+      trained with).  Checkpoints trained before issue 22 (no ``env_rules`` in their manifest) trained
+      under the refusal (the agent stays, senses again, gets -5) and are scored under ``out_of_area``.
       ``out_of_area_ends_episode=True`` (``RewardConfig``) makes the training move terminal instead.
-    - **Why**: our first training with a terminating rule learned to leave within ~6 steps (SR 0 %
-      after 65k env steps on env1 and env2): ending the episode made leaving an escape from the
-      negative step rewards (``common/rewards.py``).  In evaluation a planner that leaves has abandoned
-      the search; the rule is every planner's.
+    - **Why**: one rule for training and evaluation, the rule of the public STE codes (Park's, Shi's),
+      and the paper ends an episode only at the step limit or at convergence.  A terminating rule is
+      not an option: our first training with it learned to leave within ~6 steps (SR 0 % after 65k
+      env steps on env1 and env2), leaving being an escape from the negative step rewards
+      (``common/rewards.py``).
 * **Exploration**
     - **Public** (Sec. IV-B, IV-D, Table II): SAC's entropy term with automatic tuning, plus curiosity:
       r_a = L_fwd with weight eta = 5, L_c = (1 - eps) L_fwd + eps L_inv with eps = 0.8, lr 5e-5, r_a
@@ -55,7 +56,9 @@ aspect: what the paper gives (**Public**), what this code does (**Ours**), and *
       (coefficient from 1.0, target entropy -dim(A) = -1: SB3's, not given), SB3's uniform-random
       warm-up (the profile's ``learning_starts``, 5,000 env steps at ``short``), and the curiosity
       module as given; latent size 32 and hidden width 64 are ours (not given).  Evaluation takes the
-      actor's mode (the evaluation option ``action=stochastic`` samples instead).
+      actor's mode (the evaluation option ``action=stochastic`` samples instead).  No schedule ends it:
+      the entropy term is tuned throughout, so issue 22's exploration in env steps (epsilon, noise)
+      has nothing to change here.
     - **Why**: the paper's; where it is silent, SB3's defaults.  ``ent_init<x>`` and ``target_ent_<x>``
       study the two entropy settings it leaves open (``CIGRLConfig``).
 * **Learner**: SAC (Table II: FC 256 -> 64 for actor and critics, lr 3e-4, buffer 1e6, batch 256,

@@ -15,8 +15,10 @@ What each rule changes:
   env's end of an episode and its goal test only.  Evaluation keeps the env preset's stop rule and
   success radius, the same for every row of a table.
 
-The empty values ("" and 0.0, the defaults) keep the preset's rule, so a default config trains exactly
-as before and its manifests keep their keys (``RECORDED_WHEN_SET`` of the configs that hold it).
+The empty values ("" and 0.0) keep the preset's rule.  Every learned planner's default config sets
+``boundary = "clip"`` (issue 22's one rule, docs/design.md section 4) and records ``env_rules`` in its
+manifests; a manifest written before has no ``env_rules`` and rebuilds ``EnvRules()``, the preset's
+"suite" rule it was trained under (``LEGACY_WHEN_ABSENT`` of the configs, ``configs.py``).
 """
 
 from __future__ import annotations
@@ -34,8 +36,8 @@ class EnvRules:
     """Changes to the env preset's episode rules in training (module docstring).
 
     Attributes:
-        boundary: "" (the preset's: the suite's rule) or one of ``envs.BOUNDARY_RULES`` ("suite",
-            "clip"); applies to training and evaluation alike.
+        boundary: "" (the preset's: "suite") or one of ``envs.BOUNDARY_RULES`` ("suite", "clip");
+            applies to training and evaluation alike ("clip" in every learned default config).
         convergence_metric: "" (the preset's) or one of ``envs.CONVERGENCE_METRICS``; training only.
         convergence_threshold: 0 (the preset's) or the training env's convergence threshold (> 0, in the
             metric's units); training only.

@@ -65,22 +65,28 @@ variant with Park's episode rules), and **Why**.
     - **Public** (``ste_pf_base.py``, ``_calculate_position``): the position clipped at the edge, the
       move counting, no penalty (the border reward commented out), the episode going on.  (The base
       env's own ``step`` pays -1 and ends the episode there; the GMM env overrides it.)
-    - **Ours**: the suite's by default: in training the move is refused (the agent stays, senses again,
-      gets -1) and the episode goes on; in evaluation the runner ends it as a failure
-      (``out_of_area``).  ``park_env`` (``PARK_ENV``: ``env_rules.boundary = "clip"``,
-      ``common/env_rules.py``; ``out_of_area_penalty`` 0): clipped at the edge, the move counting, no
-      penalty, in training and in evaluation (a checkpoint trained under clip is scored under clip).
-    - **Why**: the default keeps MVG-RDDPG on the rule of the other learned rows of Table III
-      (``pc_dqn.py`` says why training refuses and evaluation ends); ``park_env`` is Park's rule.
+    - **Ours**: the protocol's one rule (issue 22; ``env_rules.boundary = "clip"``,
+      ``common/env_rules.py``): the position clipped at the edge, the move counting, -1 in training
+      (``MVGReward.out_of_area_penalty``, Park's ``_border_reward`` that his GMM env leaves out), in
+      training and in evaluation (a checkpoint is scored under the rule it trained with).  ``park_env``
+      (``PARK_ENV``) is Park's env: the same clip with no penalty, his goal test and his noise
+      schedule.  Checkpoints trained before issue 22 trained under the refusal (the agent stays,
+      senses again, gets -1) and are scored under ``out_of_area``.
+    - **Why**: one rule for training and evaluation, Park's own; the -1 is Park's border reward, kept
+      so that the default's reward is the one ``mvg_rddpg`` cites.
 * **Exploration**
     - **Public** (IROS_RDDPG-STE ``GMM3_Center_DDPG_GRU/learning_rdpg.py`` and
       ``common/policy_networks.py``): a = mu(s | h) + sigma N(0, 1), wrapped back into [-1, 1] (a
       heading a pi is periodic), sigma linear from 1 to 0 over the first 10 % of training
       (``epsilon_rate`` 0.1 of max_episodes x 300 steps), on every step including the warm-up (no
       uniform-random warm-up).
-    - **Ours**: the same, over the first 10 % of the profile's step budget (at ``short``, 15,000 env
-      steps: about the first 50 episodes); evaluation takes mu (deterministic).
-    - **Why**: Park's rule; a fraction of our budget, which is a fraction of Park's 1e5 episodes.
+    - **Ours** (issue 22's protocol): the same noise, its std linear from 1 to a floor of 0.1 over the
+      first 50,000 env steps (``exploration_steps``, ``exploration_final_std``; the same at every
+      profile, a third of ``short``), 0.1 after; evaluation takes mu (deterministic).  ``park_env``
+      keeps Park's schedule (to 0 over 10 % of the run), as did every checkpoint trained before issue 22
+      (15,000 env steps at ``short``: about the first 50 episodes).
+    - **Why**: Park's noise; a share of our much shorter budget ended exploration after ~50 episodes,
+      and a std of 0 afterwards leaves a deterministic actor nothing to learn from but its own moves.
 * **Learner** (``mvg_rddpg/recurrent.py``; SB3 has no recurrent DDPG, so the sequence replay buffer, the
   GRU actor and critic and the learner are ours, on SB3's ``OffPolicyAlgorithm`` / ``ReplayBuffer`` /
   ``BasePolicy`` and torch's ``nn.GRU``).  Park: actor FC 256 -> FC 64 -> GRU 32 -> tanh; critic the
