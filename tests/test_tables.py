@@ -153,7 +153,7 @@ def test_missing_and_undefined_cells():
 
 def test_missing_results_root_gives_all_missing_tables(tmp_path):
     out = T.build(tmp_path / "nothing", T.load_paper(PAPER))
-    assert "| Infotaxis | — | 87.6 | — | — | 155.6 | — | 83.0 | — | — | 169.0 |" in out["table3.md"]
+    assert "| Infotaxis | — | 87.6 | — | — | 155.6 | — | — | 83.0 | — | — | 169.0 | — |" in out["table3.md"]
     assert "(none yet)" in out["table3.md"]
 
 
@@ -205,3 +205,23 @@ def test_latex_is_balanced_booktabs(built):
             assert r"\toprule" in text and r"\midrule" in text and r"\bottomrule" in text
             assert r"\hline" not in text
     assert any(name.endswith(".tex") for name in built), sorted(built)
+
+
+def test_reversing_moves_come_from_move_stats_of_the_current_rows_only(tmp_path):
+    """A move_stats.csv line whose csv_sha256 is the folder's fills the Rev. cell (pooled, with its
+    interval); a line measured on other rows leaves the cell missing."""
+    import hashlib
+
+    from ste_bench.report.move_stats import MoveStats, write_move_stats
+
+    root = tmp_path / "res"
+    shutil.copytree(FIXTURE, root)
+    sha = hashlib.sha256((root / "env1" / "infotaxis" / "episodes.csv").read_bytes()).hexdigest()
+    write_move_stats(root, {
+        "env1/infotaxis": MoveStats("env1/infotaxis", sha, (0, 1), (10, 30), (1, 3)),
+        "env2/infotaxis": MoveStats("env2/infotaxis", "0" * 64, (0,), (10,), (5,)),
+    })
+    t3 = T.build(root, T.load_paper(PAPER), skip_bad=True)["table3.md"]
+    row = next(x for x in t3.splitlines() if x.startswith("| Infotaxis |")).split("|")
+    assert row[7].strip().startswith("10.0 [") and row[7].strip().endswith("n=2")  # 4 of 40 moves, 2 episodes
+    assert row[13].strip() == "—"  # env2's line was measured on other rows

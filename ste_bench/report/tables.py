@@ -40,10 +40,13 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from .. import __version__
 from ..config_values import toml_kind as _kind
 from . import robustness_table
-from .metrics import Estimate
+from .metrics import Estimate, stratified_bootstrap_ratio
+from .move_stats import REVERSAL_DEG, MoveStats, read_move_stats
 from .results_catalog import RULES, Catalog, Folder, scan
 from .row_stats import StatsCache
 from .table_render import (
@@ -143,6 +146,9 @@ SN = _Metric("sn", "SN", 1.0, 1, "sn")
 #: Table III's second reading of SR: the final estimate within the success radius, declared or not.
 SR_END = _Metric("sr_end", "SR at end (%)", 100.0, 1, None)
 CT = _Metric("ct", "CT (ms)", 1e3, 2, "ct_ms")
+#: Table III's share of moves that reverse the move before (``move_stats.py``), from replays of the row's
+#: own episodes stored in ``<results>/move_stats.csv``; not a ``RowStats`` attribute (``Builder.reversal``).
+REV = _Metric("reversal", "Rev. (%)", 100.0, 1, None)
 
 
 #: The two paired SR tests against the reference (module docstring), as the Markdown lists them.
@@ -179,6 +185,19 @@ class Builder:
         self.cat = cat
         self.paper = paper
         self.stats = StatsCache()
+        self._moves: dict[str, MoveStats] | None = None
+
+    def reversal(self, folders: tuple[Folder, ...]) -> Estimate | None:
+        """The pooled fraction of reversing moves of ``folders`` (one per seed) with its two-level
+        bootstrap interval, n = replayed episodes; None when a folder has no current line in
+        ``move_stats.csv`` (none, or one measured on other rows)."""
+        if self._moves is None:
+            self._moves = read_move_stats(self.cat.root)
+        lines = [self._moves.get(f.rel) for f in folders]
+        if any(line is None or line.csv_sha256 != f.csv_sha256 for line, f in zip(lines, folders, strict=True)):
+            return None
+        return stratified_bootstrap_ratio([np.asarray(x.reversals, float) for x in lines],
+                                          [np.asarray(x.pairs, float) for x in lines])
 
     # ------------------------------------------------------------------ groups of folders
 
@@ -229,6 +248,9 @@ class Builder:
               tests: list) -> Ours:
         if not folders:
             return Ours(None)
+        if m is REV:
+            est = self.reversal(folders)
+            return Ours(None) if est is None else Ours(est, m.scale, m.digits, "", "")
         for f in folders:
             b.used[f.rel] = f
         est = getattr(self.stats.row(folders), m.key)
@@ -355,7 +377,7 @@ class Builder:
     # ------------------------------------------------------------------ Table III
 
     def table3(self) -> _Built:
-        rule, envs, metrics = "default", SIM_ENVS, (SR, SR_END, MTD)
+        rule, envs, metrics = "default", SIM_ENVS, (SR, SR_END, MTD, REV)
         b = _Built(None)
         tests: list = []
         paper3 = self.paper.get("table3", {})
@@ -422,6 +444,12 @@ class Builder:
             "source, whether or not the filter converged (an episode that hit the step limit or left the area "
             "counts when its estimate is close; Wilson interval; seeds pooled as for SR).  A row far above its "
             "SR finds the source but does not bring the filter to the stop rule.",
+            f"Rev. (not in the paper): the share of moves that reverse the move before (a turn beyond "
+            f"{REVERSAL_DEG:g} degrees; `report/move_stats.py`), over the moves of up to 100 evenly spaced "
+            "episodes of the row's folder, each replayed and checked against its committed row "
+            "(`scripts/move_stats.py`, `results/move_stats.csv`); two-level bootstrap over seeds and episodes.  "
+            "A memoryless policy that shuttles between two cells scores high; "
+            f"{MISSING} where the folder has not been measured on its current rows.",
             "Explanatory rows (docs/results.md, \"Explanatory rows\"), one line each:",
         ]
         notes += [f"`{leaf}`: {line}." for leaf, line in EXPLAINED_ROWS.items()]

@@ -118,8 +118,11 @@ def test_shi_env_sets_the_clip_rule_only():
     assert planner.config_dict()["env_rules"] == {"boundary": "clip", "convergence_metric": "",
                                                    "convergence_threshold": 0.0, "train_success_radius": 0.0}
     default = planner_class("agdc")().config_dict()
-    changed = {k for k in default if planner.config_dict()[k] != default[k]}
-    assert changed == {"mask_infeasible", "exploration_steps"}, "Shi's agent is not masked; its epsilon is as before"
+    shi = planner.config_dict()
+    # Shi's agent is not masked and its epsilon is as before: those two keys hold their legacy values,
+    # which manifests leave out (configs.LEGACY_WHEN_ABSENT), so committed shi_env folders stay bound.
+    assert set(default) - set(shi) == {"mask_infeasible", "exploration_steps"}
+    assert {k: v for k, v in default.items() if k in shi} == shi
     spec = training_env(planner, SMALL, get_profile("smoke"))
     assert spec.boundary == "clip" and spec.convergence_metric == SMALL.convergence_metric
 

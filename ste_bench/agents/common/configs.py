@@ -12,11 +12,13 @@ training folder or results folder stays bound to the same config, ``records.firs
 ``config_from_dict`` fills the absent key with that default again.
 
 A field whose default changed after checkpoints were committed (the training protocol of issue 22:
-the boundary rule, exploration in absolute env steps, masked headings) is always recorded, and its
-value before the change is listed in the dataclass's ``LEGACY_WHEN_ABSENT`` (a ClassVar dict of field
-name to value, or to a zero-argument callable for a dataclass value): ``config_from_dict`` fills an
-absent key from there, so a manifest written before the change rebuilds the config it was trained
-with, not today's default.
+the boundary rule, exploration in absolute env steps, masked headings) lists its value before the
+change in the dataclass's ``LEGACY_WHEN_ABSENT`` (a ClassVar dict of field name to value, or to a
+zero-argument callable for a dataclass value): ``config_from_dict`` fills an absent key from there, so
+a manifest written before the change rebuilds the config it was trained with, not today's default;
+``config_to_dict`` leaves the field out while it holds that value, so such a config writes the
+manifest it always wrote (its results folders still reproduce and stay bound), and records it at any
+other value (today's defaults included).
 """
 
 from __future__ import annotations
@@ -62,11 +64,16 @@ def config_to_dict(cfg: Any) -> dict:
     config) that have their default (see the module docstring)."""
     out = {}
     omit = getattr(type(cfg), "RECORDED_WHEN_SET", ())
+    legacy = getattr(type(cfg), "LEGACY_WHEN_ABSENT", {})
     for f in dataclasses.fields(cfg):
         value = getattr(cfg, f.name)
         if f.name in omit:
             default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
             if value == default:
+                continue
+        if f.name in legacy:
+            before = legacy[f.name]() if callable(legacy[f.name]) else legacy[f.name]
+            if value == before:  # the value an absent key means: written as before, so old folders stay bound
                 continue
         out[f.name] = _plain(value)
     return out
