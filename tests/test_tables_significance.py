@@ -92,7 +92,7 @@ def _sr_cells(md: str, label: str) -> list[str]:
     """The SR cells (env1, env2) of the row ``label`` of Table III's Markdown."""
     line = next(x for x in md.splitlines() if x.startswith(f"| {label} |"))
     cells = [c.strip() for c in line.strip("|").split("|")][1:]
-    return [cells[0], cells[5]]  # per env: SR, SR paper, SR at end, MTD, MTD paper
+    return [cells[0], cells[6]]  # per env: SR, SR paper, SR at end, MTD, MTD paper, Rev.
 
 
 def test_the_two_tests_disagree_on_the_synthetic_rows(results):
