@@ -2,7 +2,7 @@
 # The reward audit of every learned planner under its default config (docs/learned_planners.md):
 # `ste-bench audit` on env1 and env2, 60 validation scenarios (eval branch, seed 7), the `short`
 # training env; Markdown and JSON into results/audit/, then the summary table of the doc.
-# Then the readings of CIG-RL's reward that the doc compares (--set).  About 25 core-minutes; two at a time
+# Then the readings of CIG-RL's and GMM IG-RL's rewards that the doc compares (--set).  About 30 core-minutes; two at a time
 # (AUDIT_JOBS); SKIP_DONE=1 keeps the audits already written.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,6 +23,10 @@ for env in env1 env2; do
   jobs_list+=("cig_rl_metres_${env} --agent cig_rl --env $env --set reward.distance_units=metres")
   jobs_list+=("cig_rl_cells200_${env} --agent cig_rl --env $env --set reward.mi_cells=200")
   jobs_list+=("cig_rl_mi_x30_${env} --agent cig_rl --env $env --set reward.information_weight=30")
+  # what GMM IG-RL's sources leave open: the weight of the GMM information gain against the distance
+  # term, and the parameters the mixture is fitted over
+  jobs_list+=("gmm_ig_rl_ig_x10_${env} --agent gmm_ig_rl --env $env --set reward.information_weight=10")
+  jobs_list+=("gmm_ig_rl_xy_${env} --agent gmm_ig_rl --env $env --set gmm_dims=xy")
   # the variants trained under their public code's own episode rules (clip at the edge, their goal tests)
   jobs_list+=("mvg_rddpg_park_env_${env} --agent mvg_rddpg --env $env --variant park_env")
   jobs_list+=("agdc_shi_env_${env} --agent agdc --env $env --variant shi_env")

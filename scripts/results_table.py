@@ -31,6 +31,7 @@ Usage: python scripts/results_table.py [--check | --print] [results]
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import sys
 import tomllib
@@ -53,8 +54,8 @@ PLANNERS = ("infotaxis", "entrotaxis", "random_heading", "head_to_estimate",
             "cig_rl__short", "cig_rl__short-seed1", "cig_rl__short-seed2",
             "cig_rl__short-stoch-feasible", "cig_rl__short-seed1-stoch-feasible", "cig_rl__short-seed2-stoch-feasible",
             "cig_rl__wo_curiosity-short",
-            "pc_dqn__short", "pc_dqn__short-seed1", "agdc__short", "agdc__short-seed1",
-            "aid_rl__short", "aid_rl__short-seed1", "aid_rl__short-seed2", "gmm_ig_rl__short", "gmm_ig_rl__short-seed1",
+            *(f"{agent}__short{seed}" for agent in ("pc_dqn", "agdc", "aid_rl", "gmm_ig_rl")
+              for seed in ("", "-seed1", "-seed2")),
             "mvg_rddpg__short", "mvg_rddpg__short-trained_env1",
             # The study's chosen variant, both evaluation modes.
             *(f"{STUDY}-{profile}{seed}-{mode}" for profile in ("short", "screen")
@@ -128,6 +129,15 @@ class Results:
             self._dfs[d] = load_results(d) if (d / "episodes.csv").is_file() else None
         return self._dfs[d]
 
+    def pre_protocol(self, env: str, folder: str) -> bool:
+        """True for a learned folder whose checkpoint was trained before issue 22's protocol (its agent
+        config names no ``env_rules``: ``results_catalog.Folder.pre_protocol``)."""
+        path = self.root / env / folder / "manifest.json"
+        if not path.is_file():
+            return False
+        planner = json.loads(path.read_text())["config"]["planner"]["config"]
+        return "agent_config" in planner and "env_rules" not in planner["agent_config"]
+
 
 def all_rows(res: Results, paper: dict) -> str:
     lines = ["| planner | env | n | SR (ours, 95% CI) | MTD m (ours, 95% CI) | mean steps | decision ms | paper SR "
@@ -196,6 +206,8 @@ def main_row_folders(res: Results, pattern: str, env: str) -> tuple[str | None, 
     for profile in PROFILE_ORDER:
         found = [f for s in range(MAX_SEEDS)
                  if res.get(env, f := pattern.format(profile=profile, seed=f"-seed{s}" if s else "")) is not None]
+        if any(not res.pre_protocol(env, f) for f in found):  # never pool seeds of two protocols (tables.py)
+            found = [f for f in found if not res.pre_protocol(env, f)]
         if found:
             return profile, found
     return None, []
@@ -216,7 +228,8 @@ def table3(res: Results, paper: dict) -> str:
             else:
                 sr = M.pooled_success_rate(success).format(scale=100, digits=1)
             if profile is not None and folders:
-                training[env] = f"`{profile}`, {_seeds_text(sorted(map(_seed_of, folders)))}"
+                old = " (trained before issue 22's protocol)" if res.pre_protocol(env, folders[0]) else ""
+                training[env] = f"`{profile}`, {_seeds_text(sorted(map(_seed_of, folders)))}{old}"
             p = paper["table3"].get(env, {}).get(key, {}).get("sr", "-") if key else "-"
             cells += [sr, str(p)]
         if not training:
