@@ -445,8 +445,8 @@ class Builder:
             "counts when its estimate is close; Wilson interval; seeds pooled as for SR).  A row far above its "
             "SR finds the source but does not bring the filter to the stop rule.",
             f"Rev. (not in the paper): the share of moves that reverse the move before (a turn beyond "
-            f"{REVERSAL_DEG:g} degrees; `report/move_stats.py`), over the moves of up to 100 evenly spaced "
-            "episodes of the row's folder, each replayed and checked against its committed row "
+            f"{REVERSAL_DEG:g} degrees; `report/move_stats.py`), over the moves of n evenly spaced episodes of "
+            "the row's folders (n in the cell), each replayed and checked against its committed row "
             "(`scripts/move_stats.py`, `results/move_stats.csv`); two-level bootstrap over seeds and episodes.  "
             "A memoryless policy that shuttles between two cells scores high; "
             f"{MISSING} where the folder has not been measured on its current rows.",
