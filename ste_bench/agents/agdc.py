@@ -39,6 +39,9 @@ no border penalty); the other is noted where it differs (4 axis moves, 700 parti
       as PC-DQN).
     - **Why**: Shi's, as far as the public env shows it; a reward without the truth is a self-feedback
       signal, the point of the method.  ``cig_reward`` compares methods rather than rewards.
+    - **Audit** (docs/learned_planners.md, section 3): Shi's reward ranks Infotaxis above
+      ``head_to_estimate`` (discounted, env1 +31.6 [+16.3, +48.0], env2 +42.9) and that above random,
+      as intended.
 * **Goal test** (the method: ``GoalDetector``, goal detection and cessation)
     - **Public**: the paper: the parameter std sqrt(diag Cov(theta)) below zeta (not public).  Shi's
       env: sqrt(tr Cov(x, y)) < 0.2 in its length units, whose step is 1 (the other version: 0.4), the

@@ -36,6 +36,10 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
       spurious noisy spike exactly as the CIG-RL paper says AID-RL does.  0.5 is of the size of one
       step of the shared reward (0.2-0.9 for the weighted distance term, 0.05-0.10 nats for I), so it
       shapes the policy, and well below the +10 of a success, so it never outweighs finishing.
+    - **Audit** (docs/learned_planners.md, section 3): this reward pays ``head_to_estimate`` more than
+      Infotaxis (discounted, env1 -30.2 [-37.2, -23.6], env2 -27.4); the drive does not change the
+      order.  The reward is not public, so the weight of I is open; an aligned weight is not the
+      default yet (it means retraining every seed).
 * **Goal test**
     - **Public**: not public; the CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps
       or a particle-filter std below 0.1, success within 3 m in training and 1 m in evaluation.

@@ -47,6 +47,11 @@ aspect: what the sources do (**Public**), what this code does (**Ours**), and **
       upper bound counts an overlap twice.  Bias: the warm-started EM may still be converging, so part
       of a step's gain can be EM progress; the terms telescope to H(g_0) - H(g_T) over an episode, so
       the lag moves reward between steps rather than adding to it.
+    - **Audit** (docs/learned_planners.md, section 3): with the gain at weight 1 ``head_to_estimate``
+      out-scores Infotaxis (discounted, env1 -6.0 [-8.5, -3.1], env2 -5.3); at weight 10 (variant
+      ``ig_x10``, a reading the sources leave open) Infotaxis out-scores it (env1 +18.7 [+7.4, +31.0],
+      env2 +29.3) and it out-scores random.  ``ig_x10`` is trained beside the default; it becomes the
+      default only with its three seeds retrained.
 * **Goal test**
     - **Public**: not public; the CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps
       or a particle-filter std below 0.1, success within 3 m in training and 1 m in evaluation.

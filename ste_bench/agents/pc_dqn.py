@@ -37,6 +37,10 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
       learner, exploration) rather than of rewards; its information term is what information-driven
       DRL planners reward, and its distance term, with the success bonus, is the step cost that ends
       the search.
+    - **Audit** (docs/learned_planners.md, section 3): this reward pays ``head_to_estimate`` more than
+      Infotaxis (discounted, env1 -31.1 [-37.9, -24.7], env2 -28.3).  PC-DQN's reward is not public,
+      so the weight of I is open; an aligned weight (30 aligns CIG-RL's identical reward) is not the
+      default yet, because switching it means retraining every seed.
 * **Goal test**
     - **Public**: not public.  The CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps
       or when the particle filter's std falls below 0.1, success within 3 m in training and 1 m in

@@ -25,6 +25,11 @@ aspect: what the paper gives (**Public**), what this code does (**Ours**), and *
       taken after the move and the filter update, I before the reading (an expectation over it).
     - **Why**: ``common/rewards.py`` gives each reading's reasons (d in the normalised units that make
       d / sqrt(tr) dimensionless; a penalty that depends on the action just taken).
+    - **Audit** (docs/learned_planners.md, section 3): Eq. 19-20 pay ``head_to_estimate`` more than
+      Infotaxis (discounted, env1 -32.3 [-39.2, -25.9], env2 -28.5), so SAC optimising them is pulled
+      toward that floor.  No reading the paper leaves open turns it (d in metres, a finer reading
+      grid); weighting I by 30 does (env1 +50.2, env2 +74.6) but changes what Eq. 19 states, so it is
+      the labelled variant ``mi_x<k>`` and the default stays literal.
 * **Goal test**
     - **Public** (Sec. V-A): an episode ends after 300 steps or when "the standard deviation of the
       particle filter ... falls below 0.1" (no units); success within 3 m in training and within 1 m

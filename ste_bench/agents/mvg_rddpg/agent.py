@@ -47,6 +47,10 @@ variant with Park's episode rules), and **Why**.
     - **Why**: Park's reward; the default pays -1 (the value of Park's ``_border_reward``, which his
       base env pays) because under the suite's rule a refused move would otherwise be free in training
       while the evaluation runner ends it as a failure.
+    - **Audit** (docs/learned_planners.md, section 3): Park's reward pays ``head_to_estimate`` more on
+      env1 (discounted -6.0 [-8.9, -3.4]) and does not separate them on env2: at gamma 0.95 its few
+      short successes outweigh Infotaxis's sure, longer ones.  Park's own rules (``park_env``) tie on
+      env1 and rank as intended on env2 (+5.9 [+2.7, +9.2]); the default keeps Park's published reward.
 * **Goal test**
     - **Public** (``base.py``, ``step``): convergence when sqrt(var_x / Lx^2 + var_y / Ly^2 + var_q /
       max_q^2) < ``conv_eps`` = 0.05 (np.var of the particles, unweighted; Lx = Ly = 60 m, max_q = 5000),
