@@ -13,6 +13,11 @@ mask.
 ``MaskedDQN`` (built on first use, so this module imports without torch) is SB3's DQN with those two
 choices masked; ``mask_infeasible=False`` (what a model saved before the mask existed loads with) is
 SB3's DQN unchanged.
+
+Not masked: the TD target.  SB3's update takes max_a' Q_target(s', a') over every heading (the replay
+buffer keeps no masks), so next to the edge the value of a heading the agent can never take there
+enters the target.  Those Q-values are never fitted at such states, so the bias is that of any
+untried action; masking the target too would need the masks in the buffer (not done).
 """
 
 from __future__ import annotations
