@@ -89,15 +89,16 @@ def test_default_configs_train_under_the_clip_rule_and_record_it(name):
 def test_a_manifest_without_env_rules_rebuilds_the_suite_rule_and_binds_as_it_was(name):
     """A committed default checkpoint (no env_rules key) was trained under the suite's rule: its config
     rebuilds that, and it is not bound to today's default (the sweep plans it as stale)."""
-    from ste_bench.agents.common.binding import binding_difference, training_binding
+    from ste_bench.agents.common.binding import training_binding
     from ste_bench.agents.common.configs import config_from_dict
+    from ste_bench.runner.records import first_difference
 
     trainer = planner_class(name)()
     legacy = {k: v for k, v in trainer.config_dict().items() if k not in trainer.config_class.LEGACY_WHEN_ABSENT}
     assert config_from_dict(trainer.config_class, legacy).env_rules == EnvRules()
     binding = training_binding(trainer, SMALL, get_profile("smoke"), 0)
-    assert binding_difference(trainer, binding, binding) is None
-    assert "agent_config.env_rules" in binding_difference(trainer, {**binding, "agent_config": legacy}, binding)
+    assert first_difference(binding, binding) is None
+    assert "agent_config.env_rules" in first_difference({**binding, "agent_config": legacy}, binding)
 
 
 def test_park_env_trains_under_parks_rules_and_records_them():

@@ -56,26 +56,6 @@ def training_binding(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, s
     })
 
 
-def binding_difference(trainer: Trainer, manifest: dict, binding: dict) -> str | None:
-    """Where a training folder's ``manifest`` differs from ``binding`` (``training_binding``'s), or None.
-
-    The manifest's agent config is compared as the config it rebuilds (``configs.config_from_dict``,
-    then ``config_to_dict``), so a key it lacks counts as the value it meant when it was written
-    (``LEGACY_WHEN_ABSENT``): a variant that names its protocol in full (``park_env``) stays bound to
-    the folders trained before the protocol's keys existed, and a default config is not."""
-    stored = {k: manifest.get(k) for k in binding}
-    config_class = getattr(trainer, "config_class", None)
-    if config_class is not None and isinstance(stored.get("agent_config"), dict):
-        from .configs import config_from_dict, config_to_dict
-
-        try:
-            stored["agent_config"] = provenance.jsonable(
-                config_to_dict(config_from_dict(config_class, stored["agent_config"])))
-        except (TypeError, ValueError):
-            pass  # a config this code cannot rebuild differs as it is
-    return records.first_difference(stored, binding)
-
-
 @dataclass(frozen=True)
 class CheckpointBinding:
     """A checkpoint bound to the env it is evaluated on.

@@ -33,7 +33,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from ... import provenance
 from ...envs import EnvSpec
 from ...runner import records
-from .binding import binding_difference, training_binding, training_dir, training_env
+from .binding import training_binding, training_dir, training_env
 from .checkpoint import (
     BUFFER_NAME,
     LOG_NAME,
@@ -266,11 +266,11 @@ def training_lock(directory: Path):
         "finish, or train into another --out (nothing was changed)"))
 
 
-def _bound_manifest(directory: Path, binding: dict, trainer: Trainer) -> dict | None:
+def _bound_manifest(directory: Path, binding: dict) -> dict | None:
     """The folder's manifest (None for none) after checking that it is bound to ``binding``."""
     manifest = read_manifest(directory)
     if manifest is not None:
-        diff = binding_difference(trainer, manifest, binding)
+        diff = records.first_difference({k: manifest.get(k) for k in binding}, binding)
         if diff:
             raise CheckpointError(f"{directory} holds a training with a different {diff}; "
                                   "use another --out, --seed or --variant (nothing was changed)")
@@ -350,7 +350,7 @@ def train(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int, o
     env = training_env(trainer, env, profile)
     directory = training_dir(out_root, env.name, trainer.name, trainer.variant, profile.name, seed)
     binding = training_binding(trainer, env, profile, seed)
-    manifest = _bound_manifest(directory, binding, trainer)
+    manifest = _bound_manifest(directory, binding)
     if _already_trained(directory, manifest):
         return directory
     gym_env = trainer.make_env(env, seed)
@@ -361,7 +361,7 @@ def train(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int, o
     directory.mkdir(parents=True, exist_ok=True)
     with training_lock(directory):
         try:
-            manifest = _bound_manifest(directory, binding, trainer)  # again: another run may have written it meanwhile
+            manifest = _bound_manifest(directory, binding)  # again: another run may have written it meanwhile
             if _already_trained(directory, manifest):
                 return directory
             if manifest is None or not (directory / MODEL_NAME).exists():
