@@ -1,7 +1,7 @@
-"""CuriositySAC's learner is SB3's ``SAC.train`` itself: the one-pass curiosity hook gives it the same
-numbers as the two-pass hook it replaced (same losses, parameters and optimiser states after N gradient
-steps on the same replay contents and random draws); its ``.zip`` files load in plain SB3; its rollout
-action is SB3's ``_sample_action``'s, bit for bit."""
+"""CuriositySAC's learner (SB3's ``SAC.train`` or its lean twin, ``lean_sac.py``): the one-pass
+curiosity hook gives it the same numbers as the two-pass hook it replaced (same losses, parameters and
+optimiser states after N gradient steps on the same replay contents and random draws); a checkpoint
+loads without its class paths; its rollout action is SB3's ``_sample_action``'s, bit for bit."""
 
 from __future__ import annotations
 
@@ -80,6 +80,8 @@ def _state(model):
     tensors["log_ent_coef"] = model.log_ent_coef.detach()
     for name, opt in (("actor", model.actor.optimizer), ("critic", model.critic.optimizer),
                       ("ent", model.ent_coef_optimizer), ("cur", model.curiosity_optimizer)):
+        if opt is None:  # alpha not tuned: no optimiser of it
+            continue
         for i, st in opt.state_dict()["state"].items():
             for k, v in st.items():
                 tensors[f"{name}.{i}.{k}"] = v
@@ -90,8 +92,15 @@ def _max_rel(a, b):
     return max(float(((a[k] - b[k]).abs() / (b[k].abs() + 1e-6)).max()) for k in b)
 
 
-def test_the_learner_is_sb3s_sac_train():
-    assert CuriositySAC.train is SAC.train
+def test_with_the_lean_step_off_the_learner_is_sb3s_sac_train(monkeypatch):
+    """``lean_update = False`` hands every gradient step to SB3's own ``SAC.train`` (the lean step's
+    reference; its equality with SB3's losses is tests/drl/test_lean_sac.py's)."""
+    calls = []
+    monkeypatch.setattr(SAC, "train", lambda self, g, b=64: calls.append((g, b)))
+    model = build(n=300)
+    model.lean_update = False
+    model.train(2, BATCH)
+    assert calls == [(2, BATCH)]
 
 
 def test_the_one_pass_curiosity_hook_gives_sb3s_train_the_two_pass_numbers():

@@ -15,10 +15,12 @@ SAC gradient step passes through (``SAC.train`` draws each minibatch with ``repl
 
 Curiosity off (``CuriosityConfig(enabled=False)``) leaves plain SAC.
 
-The update is SB3's ``SAC.train``, not a copy of it: the curiosity hook computes r_a and the curiosity
-update from one forward pass on the batch SAC draws, and the labelled imitation variant adds its term
-through a step pre-hook of the actor's optimiser (``_imitation_pre_step``).  The rollout action skips
-``policy.predict``'s mode switches (``_sample_action``, the same draw bit for bit).
+The update is SB3's ``SAC.train`` computed by fewer operations (``lean_sac.py``: the same losses on
+the same batch and random draws, fused Adam; ``lean_update = False`` restores SB3's own ``train``).
+The curiosity hook computes r_a and the curiosity update from one forward pass on the batch SAC
+draws, and the labelled imitation variant adds its term through a step pre-hook of the actor's
+optimiser (``_imitation_pre_step``).  The rollout action skips ``policy.predict``'s mode switches
+(``_sample_action``, the same draw bit for bit).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from .curiosity import CuriosityModule, CuriosityTrainer
 from .curiosity_config import CuriosityConfig
 from .imitation import expert_heading, heading_to_action, imitation_loss
+from .lean_sac import lean_sac_train, lean_update_applies, use_fused_adam
 
 
 class CuriosityReplayBuffer(ReplayBuffer):
@@ -113,6 +116,10 @@ class CuriositySAC(SAC):
     #: The cap on alpha (a class attribute for the same reason: off in a checkpoint saved before it
     #: existed; set on the instance only when on).
     ent_coef_max: float = 0.0
+    #: Whether ``train`` takes the lean gradient step (``lean_sac.py``: SB3's losses by fewer operations)
+    #: where it applies; set False on an instance for SB3's own ``SAC.train`` (the speed benchmark's
+    #: reference).  A class attribute, so a saved model's data is what it was.
+    lean_update: bool = True
     #: True in ``BehaviourCloningSAC`` only (the DAgger control: its actor has no critic to follow).
     behaviour_cloning: ClassVar[bool] = False
     #: Classes a file of this model names by module path; loading takes them from here (SB3's
@@ -181,7 +188,7 @@ class CuriositySAC(SAC):
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_curiosity_trainer", "_imitation_hook", "_ent_coef_cap_hook",
-                "_lean_cache", "_expert"]
+                "_lean_cache", "_lean_update_cache", "_expert"]
 
     def _cap_ent_coef(self, optimizer, args, kwargs) -> None:
         """``ent_coef_optimizer``'s step post-hook: log alpha clipped to log(``ent_coef_max``) when a cap
@@ -203,6 +210,20 @@ class CuriositySAC(SAC):
         with th.no_grad():
             q = th.min(th.cat(self.critic(samples.observations, samples.actions), dim=1), dim=1).values
         return float(q.min()), float(q.max())
+
+    # ---- the gradient step ----------------------------------------------------------------------
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        """SAC's gradient steps: the lean step (``lean_sac.py``; the curiosity optimiser fused too) when
+        ``lean_update`` is on and the policy is one it covers (checked once per policy object), else
+        SB3's ``SAC.train``.  Both draw the minibatch through the buffer's hook and step the actor's
+        optimiser with its hooks, so curiosity and the imitation term enter either the same way."""
+        cached = getattr(self, "_lean_update_cache", None)
+        if cached is None or cached[0] is not self.policy:
+            cached = self._lean_update_cache = (self.policy, lean_update_applies(self))
+        if not (self.lean_update and cached[1]):
+            return super().train(gradient_steps, batch_size)
+        use_fused_adam([self.curiosity_optimizer])
+        return lean_sac_train(self, gradient_steps, batch_size)
 
     # ---- the imitation arm's term in the actor's update ----------------------------------------
     def _imitation_pre_step(self, optimizer, args, kwargs) -> None:
