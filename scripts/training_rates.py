@@ -1,53 +1,157 @@
-"""Measure the two rates that set a DRL training budget on this machine, one thread each:
+"""Training env steps per second of every learned planner's default, on one core, measured in one run,
+and what the trainings of Tables III-V cost at ``short`` and at ``paper`` (docs/performance.md).
 
-* env steps/s of the training environment alone (CIG-RL's: filter update, GMM state, MI reward),
-  random actions, the full 2,000-particle filter;
-* SAC gradient steps/s alone (CIG-RL's learner: SAC + the curiosity update on each batch, batch 256,
-  nets 256-64), on a buffer filled by those steps.
+For each agent: its own training env (env1 unless ``--env``; the ``short`` profile's full 2,000-particle
+filter and 300-step limit), its model as ``ste-bench train`` builds it, a warm-up past a
+``learning_starts`` of 300 steps (so every timed step takes its gradient steps as the training would),
+then ``--rounds`` timed rounds of ``model.learn(--steps)``; the rate is steps / median round.  The
+agents are timed in turn, round by round (agent A round 1, agent B round 1, ...), so a load change
+on the machine stretches every agent alike.  ``cig_rl [SB3 step]`` is CIG-RL's default with SB3's own
+``SAC.train`` and rollout action (the reference of issue 25's ratio).
 
-Usage: python scripts/training_rates.py [env] [n_env_steps] [n_grad_steps]
-The combined rate of a real training (env step + gradient step per step) is in every training
-manifest (``env_steps_per_s``).
+The costs: one training = the profile's env steps / the agent's rate (``short``: 150,000 steps;
+``paper``: 80,000 episodes x the mean episode length of the committed ``short`` trainings of that agent
+and env, the length its training episodes actually had).  Every learned training cell of Tables III,
+IV and V in ``paper_tables/specs/paper.toml`` (each env and seed a training) is summed per table; a
+CIG-RL variant is charged CIG-RL's rate (the ablations without curiosity train a little faster).
+
+Writes ``results/training_rates.tsv`` (agent, env steps/s, ms/step, rounds) and prints the tables.
+
+    NUMBA_NUM_THREADS=1 .venv/bin/python scripts/training_rates.py [--rounds 5] [--steps 200]
+
+Run it on a quiet machine: a second job on the cores stretches every figure.
 """
 
 from __future__ import annotations
 
+import argparse
+import functools
+import json
+import statistics
 import sys
 import time
+from collections import defaultdict
+from pathlib import Path
 
-import numpy as np
-import torch
-from stable_baselines3.common.vec_env import DummyVecEnv
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
-from ste_bench.agents.cig_rl import CIGRL
-from ste_bench.agents.common.profiles import get_profile
-from ste_bench.envs import load_env
+AGENTS = ("pc_dqn", "mvg_rddpg", "agdc", "aid_rl", "gmm_ig_rl", "cig_rl")
+SB3_REFERENCE = "cig_rl [SB3 step]"
+WARMUP_STARTS = 300
 
 
-def main(env_name: str = "env1", n_env: int = 3000, n_grad: int = 1000) -> None:
+def build(agent: str, env_name: str, sb3_step: bool = False):
+    """The agent's default model on its training env, warmed up past its first gradient steps."""
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from ste_bench.agents.common.binding import training_env
+    from ste_bench.agents.common.profiles import get_profile
+    from ste_bench.envs import load_env
+    from ste_bench.registry import planner_class
+
+    profile = get_profile("short")
+    trainer = planner_class(agent)()
+    env = training_env(trainer, load_env(env_name), profile)
+    gym_env = trainer.make_env(env, 124)
+    model = trainer.build_model(DummyVecEnv([lambda: gym_env]), profile, seed=0)
+    if sb3_step:  # SB3's own gradient step and rollout action
+        model.lean_update = False
+        model._sample_action = functools.partial(SAC._sample_action, model)
+    model.learning_starts = WARMUP_STARTS
+    model.learn(total_timesteps=2 * WARMUP_STARTS)
+    return model
+
+
+def measure(env_name: str, rounds: int, steps: int) -> dict[str, list[float]]:
+    import torch
+
     torch.set_num_threads(1)
-    planner = CIGRL()
-    env = planner.make_env(load_env(env_name), seed=123)
-    rng = np.random.default_rng(0)
-    env.reset()
-    t0 = time.perf_counter()
-    for _ in range(n_env):
-        *_, term, trunc, _ = env.step(rng.uniform(-1, 1, 1).astype(np.float32))
-        if term or trunc:
-            env.reset()
-    env_rate = n_env / (time.perf_counter() - t0)
-    model = planner.build_model(DummyVecEnv([lambda: planner.make_env(load_env(env_name), seed=124)]),
-                                get_profile("short"), seed=0)
-    model.learn(total_timesteps=2 * 256)  # fills the buffer past one batch (random phase: no gradient steps)
-    model.train(gradient_steps=20, batch_size=256)  # warm-up
-    t0 = time.perf_counter()
-    model.train(gradient_steps=n_grad, batch_size=256)
-    grad_rate = n_grad / (time.perf_counter() - t0)
-    print(f"{env_name}: env steps/s {env_rate:.0f} ({1e3 / env_rate:.2f} ms/step); "
-          f"gradient steps/s {grad_rate:.0f} ({1e3 / grad_rate:.2f} ms/step, SAC + curiosity, batch 256); "
-          f"torch threads {torch.get_num_threads()}")
+    models = {a: build(a, env_name) for a in AGENTS}
+    models[SB3_REFERENCE] = build("cig_rl", env_name, sb3_step=True)
+    times: dict[str, list[float]] = defaultdict(list)
+    for r in range(rounds):
+        for name, model in models.items():
+            t0 = time.perf_counter()
+            model.learn(total_timesteps=steps, reset_num_timesteps=False)
+            times[name].append(time.perf_counter() - t0)
+        print(f"round {r + 1}/{rounds} done", file=sys.stderr)
+    return times
+
+
+def episode_lengths() -> dict[tuple[str, str], float]:
+    """Mean env steps per episode of the committed ``short`` default trainings, per (agent, env)."""
+    out: dict[tuple[str, str], list[float]] = defaultdict(list)
+    for path in sorted((ROOT / "results" / "train").glob("*/*/short-seed*/manifest.json")):
+        m = json.loads(path.read_text())
+        if m.get("variant", "default") == "default" and m.get("episodes"):
+            out[(m["agent"], m["env"]["name"])].append(m["env_steps"] / m["episodes"])
+    return {k: statistics.mean(v) for k, v in out.items()}
+
+
+def costs(rates: dict[str, float]) -> list[tuple[str, int, float, float]]:
+    """(table, trainings, core-hours at short, core-hours at paper) for Tables III, IV, V of paper.toml."""
+    from ste_bench.agents.common.profiles import get_profile
+    from ste_bench.registry import planner_class
+    from ste_bench.sweep.spec import load_spec
+
+    spec = load_spec(ROOT / "paper_tables" / "specs" / "paper.toml")
+    lengths = episode_lengths()
+    short, paper = get_profile("short"), get_profile("paper")
+    per_table: dict[str, list] = defaultdict(lambda: [0, 0.0, 0.0])
+    for cell in spec.cells:
+        table = cell.table.split()[0]
+        if table not in ("III", "IV", "V") or not planner_class(cell.planner).needs_training:
+            continue
+        if cell.out != "results":  # the stop-1 m and robustness rows re-score Table III's checkpoints
+            continue
+        rate = rates[cell.planner]
+        length = lengths.get((cell.planner, cell.env), float(paper.max_steps))
+        for _seed in cell.seeds:
+            row = per_table[table]
+            row[0] += 1
+            row[1] += short.total_steps / rate / 3600
+            row[2] += paper.max_episodes * length / rate / 3600
+    return [(t, n, s, p) for t, (n, s, p) in sorted(per_table.items())]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--env", default="env1")
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--steps", type=int, default=200, help="env steps per timed round")
+    ap.add_argument("--out", default=str(ROOT / "results" / "training_rates.tsv"))
+    args = ap.parse_args()
+    times = measure(args.env, args.rounds, args.steps)
+    rates = {name: args.steps / statistics.median(ts) for name, ts in times.items()}
+    lines = ["agent\tenv\tenv_steps_per_s\tms_per_step\tmin_s\tmax_s\trounds\tsteps_per_round\tgit_commit"]
+    from ste_bench import provenance
+
+    commit = provenance.git_commit() or ""
+    for name, ts in times.items():
+        lines.append(f"{name}\t{args.env}\t{rates[name]:.1f}\t{1e3 / rates[name]:.2f}\t{min(ts):.3f}\t{max(ts):.3f}"
+                     f"\t{len(ts)}\t{args.steps}\t{commit}")
+    Path(args.out).write_text("\n".join(lines) + "\n")
+    print("| agent | env steps/s (one core) | ms per env step |\n|---|---|---|")
+    for name in times:
+        print(f"| {name} | {rates[name]:.0f} | {1e3 / rates[name]:.1f} |")
+    print(f"\nCIG-RL lean step against SB3's step: {rates['cig_rl'] / rates[SB3_REFERENCE]:.2f}x env steps/s")
+    lengths = episode_lengths()
+    print("\n| agent | one `short` training, core-h | mean steps per episode (env1 / env2) | one `paper` training, "
+          "core-h (env1 / env2) |\n|---|---|---|---|")
+    from ste_bench.agents.common.profiles import get_profile
+
+    paper = get_profile("paper")
+    for a in AGENTS:
+        ls = [lengths.get((a, e), float(paper.max_steps)) for e in ("env1", "env2")]
+        print(f"| {a} | {150_000 / rates[a] / 3600:.2f} | {ls[0]:.0f} / {ls[1]:.0f} | "
+              f"{paper.max_episodes * ls[0] / rates[a] / 3600:.0f} / {paper.max_episodes * ls[1] / rates[a] / 3600:.0f} |")
+    print("\n| table | trainings | core-h at `short` | core-h at `paper` |\n|---|---|---|---|")
+    for table, n, s, p in costs(rates):
+        print(f"| {table} | {n} | {s:.1f} | {p:,.0f} |")
+    return 0
 
 
 if __name__ == "__main__":
-    args = sys.argv[1:]
-    main(args[0] if args else "env1", *(int(a) for a in args[1:3]))
+    raise SystemExit(main())

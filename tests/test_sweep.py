@@ -46,7 +46,8 @@ def test_paper_spec_lists_every_table_cell():
     assert stop and all(c.env_set == ("convergence_threshold=1.0",) for c in stop)
     h8 = [c for c in spec.cells if c.variant == "h8"]
     assert h8 and all(c.config == {"n_headings": 8} for c in h8)
-    assert next(c for c in spec.cells if c.planner == "cig_rl" and c.table == "III").seeds == (0, 1)
+    learned = ("pc_dqn", "mvg_rddpg", "agdc", "aid_rl", "gmm_ig_rl", "cig_rl")
+    assert all(c.seeds == (0, 1, 2) for c in spec.cells if c.planner in learned and c.table == "III")  # issue 22
 
 
 @pytest.mark.parametrize("body, match", [
