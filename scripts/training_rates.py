@@ -64,6 +64,26 @@ def build(agent: str, env_name: str, sb3_step: bool = False):
     return model
 
 
+def env_alone_rate(agent: str, env_name: str, steps: int) -> float:
+    """Env steps/s of the agent's training env alone (random actions of its action space, no learner):
+    the part of a training step that several env workers could share out (Amdahl's bound below)."""
+    from ste_bench.agents.common.binding import training_env
+    from ste_bench.agents.common.profiles import get_profile
+    from ste_bench.envs import load_env
+    from ste_bench.registry import planner_class
+
+    trainer = planner_class(agent)()
+    env = trainer.make_env(training_env(trainer, load_env(env_name), get_profile("short")), 125)
+    env.action_space.seed(0)
+    env.reset()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        *_, term, trunc, _ = env.step(env.action_space.sample())
+        if term or trunc:
+            env.reset()
+    return steps / (time.perf_counter() - t0)
+
+
 def measure(env_name: str, rounds: int, steps: int) -> dict[str, list[float]]:
     import torch
 
@@ -125,17 +145,27 @@ def main() -> int:
     args = ap.parse_args()
     times = measure(args.env, args.rounds, args.steps)
     rates = {name: args.steps / statistics.median(ts) for name, ts in times.items()}
-    lines = ["agent\tenv\tenv_steps_per_s\tms_per_step\tmin_s\tmax_s\trounds\tsteps_per_round\tgit_commit"]
+    env_rates = {a: env_alone_rate(a, args.env, 5 * args.steps) for a in AGENTS}
+    lines = ["agent\tenv\tenv_steps_per_s\tms_per_step\tmin_s\tmax_s\trounds\tsteps_per_round\tenv_alone_steps_per_s"
+             "\tgit_commit"]
     from ste_bench import provenance
 
     commit = provenance.git_commit() or ""
     for name, ts in times.items():
         lines.append(f"{name}\t{args.env}\t{rates[name]:.1f}\t{1e3 / rates[name]:.2f}\t{min(ts):.3f}\t{max(ts):.3f}"
-                     f"\t{len(ts)}\t{args.steps}\t{commit}")
+                     f"\t{len(ts)}\t{args.steps}\t{env_rates.get(name, float('nan')):.1f}\t{commit}")
     Path(args.out).write_text("\n".join(lines) + "\n")
-    print("| agent | env steps/s (one core) | ms per env step |\n|---|---|---|")
+    print("| agent | env steps/s (one core) | ms per env step | of which the env alone, ms | "
+          "bound with 16 env workers |\n|---|---|---|---|---|")
     for name in times:
-        print(f"| {name} | {rates[name]:.0f} | {1e3 / rates[name]:.1f} |")
+        step_ms = 1e3 / rates[name]
+        if name in env_rates:
+            env_ms = min(1e3 / env_rates[name], step_ms)
+            bound = step_ms / (step_ms - env_ms + env_ms / 16)  # Amdahl: the learner stays sequential
+            extra = f"{env_ms:.1f} | {bound:.2f}x"
+        else:
+            extra = "- | -"
+        print(f"| {name} | {rates[name]:.0f} | {step_ms:.1f} | {extra} |")
     print(f"\nCIG-RL lean step against SB3's step: {rates['cig_rl'] / rates[SB3_REFERENCE]:.2f}x env steps/s")
     lengths = episode_lengths()
     print("\n| agent | one `short` training, core-h | mean steps per episode (env1 / env2) | one `paper` training, "
@@ -145,8 +175,9 @@ def main() -> int:
     paper = get_profile("paper")
     for a in AGENTS:
         ls = [lengths.get((a, e), float(paper.max_steps)) for e in ("env1", "env2")]
+        hours = [paper.max_episodes * n / rates[a] / 3600 for n in ls]
         print(f"| {a} | {150_000 / rates[a] / 3600:.2f} | {ls[0]:.0f} / {ls[1]:.0f} | "
-              f"{paper.max_episodes * ls[0] / rates[a] / 3600:.0f} / {paper.max_episodes * ls[1] / rates[a] / 3600:.0f} |")
+              f"{hours[0]:.0f} / {hours[1]:.0f} |")
     print("\n| table | trainings | core-h at `short` | core-h at `paper` |\n|---|---|---|---|")
     for table, n, s, p in costs(rates):
         print(f"| {table} | {n} | {s:.1f} | {p:,.0f} |")
