@@ -1,7 +1,8 @@
 """Time whole evaluations: each `ste-bench run` below, as a whole process, several times into a fresh folder.
 
 Writes ``results/baselines_timing.tsv`` (one line per command: the median, min and max wall time of the
-runs, the run count, the git commit) and prints it.  Every run starts from an empty results folder, so
+runs, the run count, the git commit; with ``--only``, the other commands' lines stay as they were) and
+prints the lines it timed.  Every run starts from an empty results folder, so
 it scores all its scenarios; the Numba cache is warm (run any evaluation once before).  Run it on a quiet
 machine: a second job sharing the cores stretches every figure.
 
@@ -60,13 +61,21 @@ def main(argv: list[str] | None = None) -> int:
     commit = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=ROOT, capture_output=True,
                             text=True).stdout.strip() or "unknown"
     chosen = [c for c in COMMANDS if not args.only or c[0] in args.only]
-    lines = ["planner\tenv\tworkers\tepisodes\truns\twall_median_s\twall_min_s\twall_max_s\tcommit"]
+    header = "planner\tenv\tworkers\tepisodes\truns\twall_median_s\twall_min_s\twall_max_s\tcommit"
+    # The lines of commands not timed now stay as they were (each names the commit it was timed at).
+    out = Path(args.out)
+    kept = {}
+    if out.exists():
+        for line in out.read_text().splitlines()[1:]:
+            kept[tuple(line.split("\t")[:2])] = line
     for _label, planner, env, extra in chosen:
         walls = [time_once(planner, env, extra, args.workers) for _ in range(args.runs)]
-        lines.append(f"{planner}\t{env}\t{args.workers}\t1000\t{len(walls)}\t{statistics.median(walls):.1f}\t"
-                     f"{min(walls):.1f}\t{max(walls):.1f}\t{commit}")
-        print(lines[-1], flush=True)
-    Path(args.out).write_text("\n".join(lines) + "\n")
+        kept[(planner, env)] = (f"{planner}\t{env}\t{args.workers}\t1000\t{len(walls)}\t{statistics.median(walls):.1f}"
+                                f"\t{min(walls):.1f}\t{max(walls):.1f}\t{commit}")
+        print(kept[(planner, env)], flush=True)
+    order = [(p, e) for _, p, e, _ in COMMANDS]
+    rows = sorted(kept, key=lambda k: order.index(k) if k in order else len(order))
+    out.write_text("\n".join([header, *(kept[k] for k in rows)]) + "\n")
     return 0
 
 
