@@ -58,9 +58,10 @@ PROFILES: dict[str, TrainingProfile] = {
     "smoke": TrainingProfile("smoke", total_steps=400, max_episodes=0, learning_starts=100, buffer_size=5_000,
                              batch_size=32, checkpoint_every=200, log_every_episodes=5, n_particles=300,
                              max_steps=40),
-    # One CPU core for about 30 minutes: measured 75 env steps/s (one gradient step each, the full
-    # 2000-particle filter, two trainings at once on the 2-core machine) = 33 min; ~710 episodes on
-    # env1, about 1% of the paper's 80,000.
+    # One CPU core for about 30 minutes: CIG-RL, the slowest agent, measured 87-93 env steps/s with the
+    # lean SAC step (one gradient step each, the full 2000-particle filter, two trainings at once on
+    # the 2-core machine; 75 with SB3's step) = 27-29 min; ~700 episodes on env1, about 1% of the
+    # paper's 80,000.  The other agents' rates: docs/performance.md.
     "short": TrainingProfile("short", total_steps=150_000, max_episodes=0, learning_starts=5_000,
                              buffer_size=1_000_000, batch_size=256, checkpoint_every=10_000,
                              log_every_episodes=20, n_particles=2000, max_steps=300),
