@@ -71,7 +71,7 @@ aspect: what the paper gives (**Public**), what this code does (**Ours**), and *
   given, SB3 defaults kept: tau 0.005, one gradient step per env step, target entropy -dim(A) = -1.
   The gradient step is SB3's ``SAC.train`` computed by fewer operations (``cig_rl/lean_sac.py``: the
   same losses to 1e-5 on the same batch and draws, fused Adam; SB3's policy classes and ``.zip``
-  files), about 1.2-1.5x the env steps/s of SB3's own step (docs/performance.md).  One gradient step
+  files), about 1.25x the env steps/s of SB3's own step (docs/performance.md).  One gradient step
   per two env steps (``grad_every2``, ~2x faster) stays a labelled variant: it has not been shown on
   three seeds of validation scenarios to lose no SR.
 * **Training**: scenarios from the TRAIN branch; the env's rules above.

@@ -1,7 +1,8 @@
 """SB3's SAC gradient step (``SAC.train``, Eq. 22-25 of the paper) with fewer operations per step.
 
 Why: at CIG-RL's sizes (batch 256, FC 256 -> 64, a 26-value observation) one SB3 gradient step costs
-8-9 ms on one core, 84-88 % of a training env step, and a third of that is not arithmetic: SB3 builds
+8-14 ms on one core, 84-88 % of a training env step, and about half of it is not matrix arithmetic
+(``torch.profiler``: docs/performance.md): SB3 builds
 a ``torch.distributions.Normal`` (with its argument checks) for every actor call, walks every module
 twice per step to set the train mode, steps four Adam optimisers one parameter tensor at a time, back-
 propagates the actor's loss into the critics' weights (gradients it then throws away), and updates the
@@ -12,6 +13,8 @@ the same minibatch and the same random draws:
   the same operations in the same order, so the same numbers bit for bit) without the distribution
   objects (``squashed_gaussian_action``);
 * the twin critics by ``F.linear`` on their own parameters (``twin_q``), no module dispatch;
+* no train-mode walk over the modules: the policies this step covers have no layer that behaves
+  differently in train and eval mode (``lean_update_applies``);
 * the actor's loss back-propagated into the actor's parameters only (``backward(inputs=...)``): the
   critics' gradients of that loss are never used by SB3 either (its next critic step zeroes them);
 * every optimiser stepped with torch's fused Adam kernel (``fused=True`` on the param groups: the same
@@ -22,8 +25,9 @@ the same minibatch and the same random draws:
 What it does not change: the policy classes (SB3's ``SACPolicy``: a checkpoint is SB3's ``.zip`` and loads
 in plain SB3, and a plain SB3 checkpoint trains on here), the replay buffer and its curiosity hook, the
 optimisers' state, the entropy tuning, the logged values.  The losses equal SB3's on the same batch to
-1e-5 and the parameters after N steps agree to ~1e-6 (``tests/drl/test_lean_sac.py``); the speed is
-measured against SB3's step in ``benchmarks/test_bench_training.py``.
+1e-5, and the parameters and optimiser states after several steps agree to 1e-5 of each tensor's
+scale (``tests/drl/test_lean_sac.py``).  Measured against SB3's step: 1.24x the training env steps/s
+(``scripts/training_rates.py``, interleaved rounds; ``benchmarks/test_bench_training.py``).
 
 ``lean_update_applies(model)`` says when the step is this one; anything it does not cover (gSDE, a
 target-update interval above 1, batch-norm statistics, mode-dependent layers, a feature extractor that
@@ -96,7 +100,7 @@ def lean_update_applies(model) -> bool:
 
 def use_fused_adam(optimizers) -> None:
     """Switch torch Adam optimisers to the fused kernel (the same update, one kernel for all tensors).
-    Set on every call of ``lean_sac_step``'s caller: loading a checkpoint restores its param groups."""
+    Called on every ``lean_sac_train``: loading a checkpoint restores its saved param groups."""
     for opt in optimizers:
         for group in opt.param_groups:
             if not group.get("fused"):
