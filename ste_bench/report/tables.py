@@ -502,13 +502,21 @@ class Builder:
         b = _Built(None)
         tests: list = []
         sec = Section(None)
+        old: set[str] = set()
         for label, ok, paper in rows:
             groups = {env: self.main_group(rule, env, "cig_rl", ok) for env in envs}
+            old |= {f.rel for fs in groups.values() for f in fs if f.pre_protocol}
             sec.rows += self.group_rows(b, rule, label, groups, envs, metrics, paper, tests)
         notes = self._cell_notes(rule, envs, paper_name, tests, [sec])
         notes.append("A variant's row: its folders `cig_rl__<variant>-<profile>[-seedN]` (training variant read "
                      "from the manifest) of the best profile available, " + " > ".join(PROFILE_ORDER)
                      + "; compare rows of the same profile only (see each cell's tag).")
+        if old:  # a paired test of such a row against a reference trained under the protocol mixes two protocols
+            notes.append("Rows from checkpoints trained before issue 22's protocol (the move out of the area "
+                         "refused in training and the episode ended `out_of_area` in evaluation), not yet "
+                         "retrained under it: " + ", ".join(f"`{r}`" for r in sorted(old))
+                         + "; against a reference trained under the protocol they differ in the boundary rule "
+                         "as well as in the variant (docs/learned_planners.md, section 1).")
         return _Built(Table(stem, title, caption, self._groups(envs, metrics, True), [sec], notes,
                             self._paired_md(tests)), b.used)
 
