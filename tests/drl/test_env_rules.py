@@ -134,7 +134,7 @@ def _binding(boundary: str | None, **rules) -> CheckpointBinding:
 
 
 def test_a_checkpoint_is_scored_under_the_rule_it_was_trained_with():
-    committed = json.loads((ROOT / "results/train/env1/mvg_rddpg/short-seed0/manifest.json").read_text())
+    committed = json.loads((ROOT / "results/pre_protocol/train/env1/mvg_rddpg/short-seed0/manifest.json").read_text())
     assert trained_boundary(committed) == "suite", "folders made before the rule existed trained under suite"
     assert _binding(None).evaluation_env(SMALL) is SMALL
     clip = _binding("clip")

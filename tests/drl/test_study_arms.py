@@ -34,7 +34,8 @@ from ste_bench.sim.scenario import frozen_eval_scenarios
 
 SPEC = load_env("env1").replace(n_particles=150, max_steps=12)
 ACTIONS = (0.3, -0.7, 1.0, -1.0, 0.05, 0.5, -0.25, 0.9, -0.9, 0.0, 0.6, -0.4)
-COMMITTED = Path(__file__).resolve().parents[2] / "results" / "train" / "env1" / "cig_rl" / "short-seed0"
+#: A committed checkpoint trained before issue 22's protocol (the default's, archived when it was retrained).
+COMMITTED = Path(__file__).resolve().parents[2] / "results/pre_protocol/train/env1/cig_rl/short-seed0"
 # The default episode (train seed 3, scenario 0, ACTIONS) as the code computed it before the arms
 # existed (commit a589cc9): the step rewards and the sum of each observation.
 REWARDS_BEFORE = (-0.9413818389262472, -1.3935036451668017, -1.0762928667512948, -0.7981727359611308,
