@@ -6,7 +6,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..runner import records
 from ..runner.results_folder import ResultsFolder
 from .rates import Rates, measure_rates
 from .spec import Cell, Spec
@@ -67,7 +66,7 @@ def _training_budget(profile, rates: Rates, env_name: str) -> float:
 
 
 def _plan_training(unit: Unit, env, rates: Rates) -> None:
-    from ..agents.common.binding import training_binding, training_dir
+    from ..agents.common.binding import binding_difference, training_binding, training_dir
     from ..agents.common.checkpoint import MODEL_NAME, read_manifest
     from ..agents.common.profiles import get_profile
     from ..registry import planner_class
@@ -85,7 +84,7 @@ def _plan_training(unit: Unit, env, rates: Rates) -> None:
         unit.train_action, unit.train_detail = "train", f"{budget:,.0f} steps"
     else:
         binding = training_binding(trainer, env, profile, unit.seed)
-        diff = records.first_difference({k: manifest.get(k) for k in binding}, binding)
+        diff = binding_difference(manifest, binding)
         if diff:
             unit.train_action = "stale"
             unit.train_detail = f"{directory} holds a training with a different {diff}"

@@ -56,6 +56,13 @@ def training_binding(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, s
     })
 
 
+def binding_difference(manifest: dict, binding: dict) -> str | None:
+    """Where a training folder's ``manifest`` differs from ``binding`` (``training_binding``'s), or None:
+    the first differing key path over the binding's keys.  A legacy value is an absent key on both
+    sides (``configs.config_to_dict``), so a plain comparison is the binding's whole rule."""
+    return records.first_difference({k: manifest.get(k) for k in binding}, binding)
+
+
 @dataclass(frozen=True)
 class CheckpointBinding:
     """A checkpoint bound to the env it is evaluated on.

@@ -33,7 +33,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from ... import provenance
 from ...envs import EnvSpec
 from ...runner import records
-from .binding import training_binding, training_dir, training_env
+from .binding import binding_difference, training_binding, training_dir, training_env
 from .checkpoint import (
     BUFFER_NAME,
     LOG_NAME,
@@ -270,7 +270,7 @@ def _bound_manifest(directory: Path, binding: dict) -> dict | None:
     """The folder's manifest (None for none) after checking that it is bound to ``binding``."""
     manifest = read_manifest(directory)
     if manifest is not None:
-        diff = records.first_difference({k: manifest.get(k) for k in binding}, binding)
+        diff = binding_difference(manifest, binding)
         if diff:
             raise CheckpointError(f"{directory} holds a training with a different {diff}; "
                                   "use another --out, --seed or --variant (nothing was changed)")
