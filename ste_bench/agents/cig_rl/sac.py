@@ -188,7 +188,7 @@ class CuriositySAC(SAC):
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_curiosity_trainer", "_imitation_hook", "_ent_coef_cap_hook",
-                "_lean_cache", "_lean_update_cache", "_expert"]
+                "_lean_cache", "_expert"]
 
     def _cap_ent_coef(self, optimizer, args, kwargs) -> None:
         """``ent_coef_optimizer``'s step post-hook: log alpha clipped to log(``ent_coef_max``) when a cap
@@ -214,13 +214,10 @@ class CuriositySAC(SAC):
     # ---- the gradient step ----------------------------------------------------------------------
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """SAC's gradient steps: the lean step (``lean_sac.py``; the curiosity optimiser fused too) when
-        ``lean_update`` is on and the policy is one it covers (checked once per policy object), else
+        ``lean_update`` is on and the policy is one it covers (``_lean_paths``), else
         SB3's ``SAC.train``.  Both draw the minibatch through the buffer's hook and step the actor's
         optimiser with its hooks, so curiosity and the imitation term enter either the same way."""
-        cached = getattr(self, "_lean_update_cache", None)
-        if cached is None or cached[0] is not self.policy:
-            cached = self._lean_update_cache = (self.policy, lean_update_applies(self))
-        if not (self.lean_update and cached[1]):
+        if not (self.lean_update and self._lean_paths()[1]):
             return super().train(gradient_steps, batch_size)
         use_fused_adam([self.curiosity_optimizer])
         return lean_sac_train(self, gradient_steps, batch_size)
@@ -246,21 +243,26 @@ class CuriositySAC(SAC):
         self.logger.record("train/imitation_loss", float(l_imit.detach()))
 
     # ---- acting during training ----------------------------------------------------------------
-    @property
-    def _lean_rollout(self) -> bool:
-        """True when the rollout action may skip ``policy.predict``: a squashed Box action space and no
-        module of the policy that behaves differently in train and eval mode (SB3's MLP policies:
-        Linear and activations only), so skipping the mode switch changes nothing.  Worked out once
-        per policy object (cached with it; a loaded or replaced policy is checked again)."""
+    def _lean_paths(self) -> tuple[bool, bool]:
+        """(rollout, update): whether the rollout action may skip ``policy.predict`` (a squashed Box
+        action space and no module that behaves differently in train and eval mode, so skipping the
+        mode switch changes nothing) and whether the gradient step may be the lean one
+        (``lean_sac.lean_update_applies``).  Worked out once per policy object (cached with it; a
+        loaded or replaced policy is checked again)."""
         cached = getattr(self, "_lean_cache", None)
         if cached is None or cached[0] is not self.policy:
             from gymnasium import spaces
 
             mode_dependent = (th.nn.Dropout, th.nn.modules.batchnorm._BatchNorm, th.nn.LayerNorm)
-            ok = (isinstance(self.action_space, spaces.Box) and bool(self.policy.squash_output)
-                  and not any(isinstance(m, mode_dependent) for m in self.policy.modules()))
-            cached = self._lean_cache = (self.policy, ok)
-        return cached[1]
+            rollout = (isinstance(self.action_space, spaces.Box) and bool(self.policy.squash_output)
+                       and not any(isinstance(m, mode_dependent) for m in self.policy.modules()))
+            cached = self._lean_cache = (self.policy, rollout, lean_update_applies(self))
+        return cached[1], cached[2]
+
+    @property
+    def _lean_rollout(self) -> bool:
+        """True when the rollout action may skip ``policy.predict`` (``_lean_paths``)."""
+        return self._lean_paths()[0]
 
     def _sample_action(self, learning_starts: int, action_noise=None, n_envs: int = 1):
         """SB3's ``_sample_action`` (the exploration action of a rollout step) with ``policy.predict``
