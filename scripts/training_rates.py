@@ -110,14 +110,14 @@ def episode_lengths() -> dict[tuple[str, str], float]:
     return {k: statistics.mean(v) for k, v in out.items()}
 
 
-def costs(rates: dict[str, float]) -> list[tuple[str, int, float, float]]:
-    """(table, trainings, core-hours at short, core-hours at paper) for Tables III, IV, V of paper.toml."""
+def costs(rates: dict[str, float], lengths: dict[tuple[str, str], float]) -> list[tuple[str, int, float, float]]:
+    """(table, trainings, core-hours at short, core-hours at paper) for Tables III, IV, V of paper.toml;
+    ``lengths``: ``episode_lengths()``."""
     from ste_bench.agents.common.profiles import get_profile
     from ste_bench.registry import planner_class
     from ste_bench.sweep.spec import load_spec
 
     spec = load_spec(ROOT / "paper_tables" / "specs" / "paper.toml")
-    lengths = episode_lengths()
     short, paper = get_profile("short"), get_profile("paper")
     per_table: dict[str, list] = defaultdict(lambda: [0, 0.0, 0.0])
     for cell in spec.cells:
@@ -179,7 +179,7 @@ def main() -> int:
         print(f"| {a} | {150_000 / rates[a] / 3600:.2f} | {ls[0]:.0f} / {ls[1]:.0f} | "
               f"{hours[0]:.0f} / {hours[1]:.0f} |")
     print("\n| table | trainings | core-h at `short` | core-h at `paper` |\n|---|---|---|---|")
-    for table, n, s, p in costs(rates):
+    for table, n, s, p in costs(rates, lengths):
         print(f"| {table} | {n} | {s:.1f} | {p:,.0f} |")
     return 0
 
