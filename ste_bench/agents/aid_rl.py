@@ -26,20 +26,25 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
       every exploratory action is one the Q-network learns a value for.
 * **Reward**
     - **Public**: a greedy drive toward high-concentration readings; the formula is not public.
-    - **Ours**: the shared CIG-RL extrinsic reward (``common/rewards.py``, as PC-DQN: I(p_{t+1}) minus
-      the variance-weighted distance, +10 on a successful convergence, -5 for a move out of the area)
-      plus the drive (``HighReadingDrive``): ``drive`` = 0.5 on each step whose reading exceeds every
-      earlier reading of the episode.  ``drive_<x>`` varies it, ``no_drive`` removes it.
+    - **Ours**: the shared CIG-RL extrinsic reward (``common/rewards.py``, ``aligned_shared_reward``,
+      as PC-DQN: 30 I(p_{t+1}) minus the variance-weighted distance, +10 on a successful convergence,
+      -5 for a move out of the area; ``mi_x<k>`` weights I by k, ``mi_x1`` is Eq. 19 as written, the
+      default before issue 22) plus the drive (``HighReadingDrive``): ``drive`` = 0.5 on each step
+      whose reading exceeds every earlier reading of the episode.  ``drive_<x>`` varies it, ``no_drive`` removes it.
     - **Why**: the shared reward, the paper's being unknown, so the learned baselines differ in method.
       A new-maximum bonus is the concentration-seeking reward of the same literature (MVG-RDDPG's
       +0.1), what a greedy Q-learner exploits by moving up the concentration, and it responds to a
       spurious noisy spike exactly as the CIG-RL paper says AID-RL does.  0.5 is of the size of one
       step of the shared reward (0.2-0.9 for the weighted distance term, 0.05-0.10 nats for I), so it
       shapes the policy, and well below the +10 of a success, so it never outweighs finishing.
-    - **Audit** (docs/learned_planners.md, section 3): this reward pays ``head_to_estimate`` more than
-      Infotaxis (discounted, env1 -30.2 [-37.2, -23.6], env2 -27.4); the drive does not change the
-      order.  The reward is not public, so the weight of I is open; an aligned weight is not the
-      default yet (it means retraining every seed).
+    - **Audit** (docs/learned_planners.md, section 3; issue 22, item 3): with I at weight 1 this
+      reward pays ``head_to_estimate`` more than Infotaxis (discounted, env1 -30.2 [-37.2, -23.6],
+      env2 -27.4 [-33.1, -21.9]); the drive does not change the order.  The reward is not public, so
+      the weight of I is open: at 10 env1 does not separate them (-3.8 [-16.0, +7.6]); at 30
+      Infotaxis out-scores ``head_to_estimate`` (env1 +54.8 [+27.8, +82.2], env2 +76.4 [+53.3,
+      +98.3]), which out-scores random (+248.0, +200.3), so 30 is the default, chosen on the audit's
+      validation scenarios.  The former default is the labelled variant ``mi_x1`` (its checkpoints
+      relabelled, not retrained: ``scripts/relabel_training.py``).
 * **Goal test**
     - **Public**: not public; the CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps
       or a particle-filter std below 0.1, success within 3 m in training and 1 m in evaluation.
@@ -80,7 +85,8 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
   three DQN baselines differ only in method.
 
 Variants: ``default``; ``uniform_explore`` (SB3's random exploration); ``no_drive``; ``drive_<x>``;
-``headings_<n>``; composable with ``+``.
+``mi_x<k>`` (I weighted k in place of 30; ``mi_x1`` is the default before issue 22); ``headings_<n>``;
+composable with ``+``.
 """
 
 from __future__ import annotations
@@ -96,7 +102,7 @@ from ..baselines.greedy import pick_best
 from ..registry import make_planner
 from .common.dqn import DQNPlanner, DQNSettings, build_dqn, check_dqn_config
 from .common.masking import env_masks, masked_dqn_class
-from .common.rewards import RewardConfig
+from .common.rewards import RewardConfig, aligned_shared_reward
 
 if TYPE_CHECKING:
     import gymnasium as gym
@@ -238,13 +244,14 @@ class AIDRLConfig(DQNSettings, ExploreSettings):
     Attributes:
         encoder: belief encoder (``gmm``: CIG-RL's state; another of ``encoders.ENCODERS``).
         gmm_components, gmm_iters: of the GMM state (3 components, 5 warm-started EM iterations).
-        reward: the training env's reward pieces (the shared extrinsic reward; the drive is added).
+        reward: the training env's reward pieces (the shared extrinsic reward,
+            ``rewards.aligned_shared_reward``: I weighted 30; the drive is added).
     """
 
     encoder: str = "gmm"
     gmm_components: int = 3
     gmm_iters: int = 5
-    reward: RewardConfig = field(default_factory=RewardConfig)
+    reward: RewardConfig = field(default_factory=aligned_shared_reward)
 
     def __post_init__(self) -> None:
         if self.explore not in EXPLORE_CHOICES:
@@ -262,7 +269,8 @@ class AIDRL(DQNPlanner):
     name = "aid_rl"
     config_class = AIDRLConfig
     VARIANTS = {"default": {}, "uniform_explore": {"explore": "uniform"}, "no_drive": {"drive": 0.0}}
-    PARAMETRIC_VARIANTS = {"drive": ("drive",), "headings": ("n_headings",)}
+    PARAMETRIC_VARIANTS = {"drive": ("drive",), "headings": ("n_headings",),
+                           "mi_x<x>": ("reward", "information_weight")}
     model_path = "ste_bench.agents.aid_rl:EntrotaxisDQN"
     cfg: AIDRLConfig
 

@@ -32,13 +32,14 @@ aspect: what the sources do (**Public**), what this code does (**Ours**), and **
 * **Reward**
     - **Public**: a GMM information-gain reward and a distance term without the variance weight;
       formulas not public.
-    - **Ours** (``common/rewards.py``, Eq. 19-20 of CIG-RL with two options set): ``r_step = IG_t - d_t``
+    - **Ours** (``common/rewards.py``, Eq. 19-20 of CIG-RL with three options set): ``r_step = 10 IG_t - d_t``
       with IG_t = H(g_t) - H(g_{t+1}) (``information_kind="gmm_ig"``), the realised drop of the entropy
       of the belief's GMM over the step's reading, H(g) = -sum_i w_i log g(u_i) over the weighted
       particles (nats; the fits are the state encoder's, so no second EM and no MI grid), and
       d_t = |p_{t+1} - p_hat_{t+1}| in normalised coordinates with weight 1 (``variance_adaptive=False``);
-      +10 on a successful convergence, -5 for a move out of the area (Boundary rule).  The paper's
-      GMM-variance reward is not reconstructed (Table III's row is the IG one).
+      the gain weighted 10 against it (``information_weight=10``, the Audit's aligned reading); +10 on a
+      successful convergence, -5 for a move out of the area (Boundary rule).  The paper's GMM-variance
+      reward is not reconstructed (Table III's row is the IG one).
     - **Why**: "rewards that reduce current belief uncertainty" is the entropy drop the reading caused;
       its expectation over the reading is the mutual information of CIG-RL's Eq. 16 (for exact
       entropies), so it is a one-reading sample of that term and the Q-learning averages it.  The
@@ -47,11 +48,14 @@ aspect: what the sources do (**Public**), what this code does (**Ours**), and **
       upper bound counts an overlap twice.  Bias: the warm-started EM may still be converging, so part
       of a step's gain can be EM progress; the terms telescope to H(g_0) - H(g_T) over an episode, so
       the lag moves reward between steps rather than adding to it.
-    - **Audit** (docs/learned_planners.md, section 3): with the gain at weight 1 ``head_to_estimate``
-      out-scores Infotaxis (discounted, env1 -6.0 [-8.5, -3.1], env2 -5.3); at weight 10 (variant
-      ``ig_x10``, a reading the sources leave open) Infotaxis out-scores it (env1 +18.7 [+7.4, +31.0],
-      env2 +29.3) and it out-scores random.  ``ig_x10`` is trained beside the default; it becomes the
-      default only with its three seeds retrained.
+    - **Audit** (docs/learned_planners.md, section 3; issue 22, item 3): with the gain at weight 1
+      ``head_to_estimate`` out-scores Infotaxis (discounted, env1 -6.0 [-8.5, -3.1], env2 -5.3
+      [-8.3, -2.3]); at weight 10, a reading the sources leave open (they publish no formula and no
+      weight), Infotaxis out-scores it (env1 +18.7 [+7.4, +31.0], env2 +29.3 [+17.9, +40.7]) and it
+      out-scores random (+82.1, +71.1), intervals apart.  So weight 10 is the default (chosen on the
+      audit's validation scenarios); the former default, weight 1, is the labelled variant ``ig_x1``
+      (its checkpoints, trained before the change, were relabelled, not retrained:
+      ``scripts/relabel_training.py``).
 * **Goal test**
     - **Public**: not public; the CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps
       or a particle-filter std below 0.1, success within 3 m in training and 1 m in evaluation.
@@ -90,8 +94,8 @@ aspect: what the sources do (**Public**), what this code does (**Ours**), and **
 Variants: ``default``; ``mi`` (the expected MI of CIG-RL's Eq. 16 over the particle belief in place of
 the GMM gain: CIG-RL's ``wo_pf_variance`` reward on this DQN); ``variance_adaptive`` (CIG-RL's weight
 1/sqrt(max(tr Cov_n, 0.01)) on d: the one difference Sec. IV-C names); ``info_only`` (IG_t alone);
-``gmm_xy`` (GMM over (x, y)); ``headings_<n>``; ``components_<n>`` (L); ``ig_x<k>`` (IG_t times k);
-composable with ``+``.
+``gmm_xy`` (GMM over (x, y)); ``headings_<n>``; ``components_<n>`` (L); ``ig_x<k>`` (IG_t times k in
+place of 10; ``ig_x1`` is the default before issue 22); composable with ``+``.
 """
 
 from __future__ import annotations
@@ -102,10 +106,15 @@ from .common.dqn import DQNPlanner, DQNSettings, check_dqn_config
 from .common.encoders import GMM_DIMS, BeliefEncoder, GMMBeliefEncoder, GMMFeatures
 from .common.rewards import RewardConfig
 
+#: The weight of the GMM information gain against the distance term: the reading the audit aligns
+#: (module docstring, Reward).  Weight 1, the default until issue 22, is the variant ``ig_x1``.
+INFORMATION_WEIGHT = 10.0
+
 
 def _gmm_ig_reward() -> RewardConfig:
-    """GMM IG-RL's step reward: the realised GMM information gain minus the unweighted distance."""
-    return RewardConfig(information_kind="gmm_ig", variance_adaptive=False)
+    """GMM IG-RL's step reward: the realised GMM information gain, weighted ``INFORMATION_WEIGHT``,
+    minus the unweighted distance."""
+    return RewardConfig(information_kind="gmm_ig", variance_adaptive=False, information_weight=INFORMATION_WEIGHT)
 
 
 @dataclass(frozen=True)
@@ -124,7 +133,8 @@ class GMMIGRLConfig(DQNSettings):
             (theta = (x, y, q), 26 inputs for L = 3) or ``"xy"`` (19 inputs).
         gmm_features: optional GMM state features (``encoders.GMMFeatures``; all off).
         reward: the training env's reward pieces (default: ``information_kind="gmm_ig"``,
-            ``variance_adaptive=False``; the rest CIG-RL's: +10, -5, normalised distance).
+            ``variance_adaptive=False``, ``information_weight=10``; the rest CIG-RL's: +10, -5,
+            normalised distance).
     """
 
     encoder: str = "gmm"

@@ -30,17 +30,22 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
       would grow the Q-head without a clear gain for a 2 m step.
 * **Reward**
     - **Public**: not public.
-    - **Ours**: the shared CIG-RL extrinsic reward (``common/rewards.py``): I(p_{t+1}) minus the
-      variance-weighted distance to the estimate, +10 on a successful convergence, -5 for a move out
-      of the area (Boundary rule).  ``info_only`` drops the distance term.
+    - **Ours**: the shared CIG-RL extrinsic reward (``common/rewards.py``,
+      ``aligned_shared_reward``): 30 I(p_{t+1}) minus the variance-weighted distance to the estimate,
+      +10 on a successful convergence, -5 for a move out of the area (Boundary rule).
+      ``info_only`` drops the distance term; ``mi_x<k>`` weights I by k (``mi_x1``: Eq. 19 as
+      written, the default before issue 22).
     - **Why**: one shared reward makes the Table III comparison one of methods (belief features,
       learner, exploration) rather than of rewards; its information term is what information-driven
       DRL planners reward, and its distance term, with the success bonus, is the step cost that ends
       the search.
-    - **Audit** (docs/learned_planners.md, section 3): this reward pays ``head_to_estimate`` more than
-      Infotaxis (discounted, env1 -31.1 [-37.9, -24.7], env2 -28.3).  PC-DQN's reward is not public,
-      so the weight of I is open; an aligned weight (30 aligns CIG-RL's identical reward) is not the
-      default yet, because switching it means retraining every seed.
+    - **Audit** (docs/learned_planners.md, section 3; issue 22, item 3): with I at weight 1 this
+      reward pays ``head_to_estimate`` more than Infotaxis (discounted, env1 -31.1 [-37.9, -24.7],
+      env2 -28.3 [-34.0, -22.9]).  PC-DQN's reward is not public, so the weight of I is a reading the
+      source leaves open; at 30 Infotaxis out-scores ``head_to_estimate`` (env1 +53.9 [+27.1, +81.1],
+      env2 +75.4 [+52.5, +97.2]), which out-scores random (+246.8, +199.5), so 30 is the default,
+      chosen on the audit's validation scenarios.  The former default is the labelled variant
+      ``mi_x1`` (its checkpoints relabelled, not retrained: ``scripts/relabel_training.py``).
 * **Goal test**
     - **Public**: not public.  The CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps
       or when the particle filter's std falls below 0.1, success within 3 m in training and 1 m in
@@ -89,8 +94,9 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
 * **Training**: the shared loop (TRAIN-branch scenarios, the env's rules above), like every learned
   agent.
 
-Variants: ``default``; ``info_only`` (step reward I(p_{t+1}) alone); ``headings_<n>`` (n headings);
-``eps_<x>`` (DBSCAN eps, normalised); ``min_samples_<x>``; composable with ``+``.
+Variants: ``default``; ``info_only`` (step reward 30 I(p_{t+1}) alone); ``mi_x<k>`` (I weighted k in
+place of 30; ``mi_x1`` is the default before issue 22); ``headings_<n>`` (n headings); ``eps_<x>``
+(DBSCAN eps, normalised); ``min_samples_<x>``; composable with ``+``.
 """
 
 from __future__ import annotations
@@ -100,7 +106,7 @@ from dataclasses import dataclass, field
 
 from .common.dqn import DQNPlanner, DQNSettings, check_dqn_config
 from .common.encoders import BeliefEncoder, DBSCANEncoder
-from .common.rewards import RewardConfig
+from .common.rewards import RewardConfig, aligned_shared_reward
 
 
 @dataclass(frozen=True)
@@ -116,14 +122,15 @@ class PCDQNConfig(DQNSettings):
         dbscan_eps: DBSCAN radius in normalised coordinates (x / Lx, y / Ly).
         dbscan_min_samples: DBSCAN core threshold, in particles of weight 1 / N (a core point has at
             least min_samples / N of the posterior weight within eps).
-        reward: the training env's reward pieces.
+        reward: the training env's reward pieces (default ``rewards.aligned_shared_reward``: CIG-RL's
+            Eq. 19-20 with I weighted 30).
     """
 
     encoder: str = "dbscan"
     dbscan_clusters: int = 3
     dbscan_eps: float = 0.05
     dbscan_min_samples: float = 30.0
-    reward: RewardConfig = field(default_factory=RewardConfig)
+    reward: RewardConfig = field(default_factory=aligned_shared_reward)
 
     def __post_init__(self) -> None:
         check_dqn_config(self)
@@ -145,6 +152,7 @@ class PCDQN(DQNPlanner):
         "headings": ("n_headings",),
         "eps": ("dbscan_eps",),
         "min_samples": ("dbscan_min_samples",),
+        "mi_x<x>": ("reward", "information_weight"),
     }
     cfg: PCDQNConfig
 

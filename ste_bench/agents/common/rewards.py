@@ -131,6 +131,23 @@ class RewardConfig:
         return asdict(self)
 
 
+#: The weight of I(p_{t+1}) in the extrinsic reward of PC-DQN and AID-RL (issue 22, item 3).  Their
+#: papers publish no reward, so they get CIG-RL's (Eq. 19-20) and the weight of I is a reading their
+#: sources leave open.  The reward audit (docs/learned_planners.md, section 3; 60 validation scenarios)
+#: ranks Infotaxis > head_to_estimate > random_heading, intervals apart, at 30 on env1 and env2 for
+#: both agents, and not at 1 (head_to_estimate first by 27-31 discounted points) or at 10 (AID-RL's
+#: env1 difference -3.8 [-16.0, +7.6]: not resolved).  CIG-RL keeps Eq. 19's weight 1: its paper
+#: states it.
+ALIGNED_INFORMATION_WEIGHT = 30.0
+
+
+def aligned_shared_reward() -> RewardConfig:
+    """PC-DQN's and AID-RL's default reward: CIG-RL's Eq. 19-20 with I weighted
+    ``ALIGNED_INFORMATION_WEIGHT``.  The former default (weight 1, Eq. 19 as written) is their
+    variant ``mi_x1``."""
+    return RewardConfig(information_weight=ALIGNED_INFORMATION_WEIGHT)
+
+
 def information_term(belief: BeliefView, next_position, task: Task, n_cells: int = 50) -> float:
     """I(p_{t+1}) of paper Eq. 16: mutual information (nats) between the source term and the reading
     at ``next_position`` (2,), under ``belief`` (the belief before that reading).  Reuses the core's
