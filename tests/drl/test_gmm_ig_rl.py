@@ -38,10 +38,12 @@ def trained(tmp_path_factory):
     return smoke_checkpoint(tmp_path_factory, "gmm_ig_rl")  # shared with test_planner_contract
 
 
-def test_the_step_reward_is_the_encoders_gmm_gain_minus_the_unweighted_distance():
-    planner = GMMIGRL()
+@pytest.mark.parametrize("variant, weight", [("default", 10.0), ("ig_x1", 1.0)])
+def test_the_step_reward_is_the_encoders_gmm_gain_weighted_minus_the_unweighted_distance(variant, weight):
+    planner = GMMIGRL(variant=variant)
     env = planner.make_env(SMALL, seed=0)
-    assert env.reward_cfg == RewardConfig(information_kind="gmm_ig", variance_adaptive=False)
+    assert env.reward_cfg == RewardConfig(information_kind="gmm_ig", variance_adaptive=False,
+                                          information_weight=weight)
     assert env.observation_space.shape == (26,) and env.action_space.n == 8
     env.reset()
     for k in range(6):
@@ -51,7 +53,9 @@ def test_the_step_reward_is_the_encoders_gmm_gain_minus_the_unweighted_distance(
         ig = gmm_information_gain(before, env.encoder.last_fit)
         d = distance_term((env.x, env.y), env.belief.estimate, env.task)
         assert info["mi"] == ig and info["distance"] == d
-        assert reward == ig - d  # weight 1: no 1 / sqrt(tr Cov) (CIG-RL Sec. IV-C: "Unlike [16]")
+        # the distance at weight 1: no 1 / sqrt(tr Cov) (CIG-RL Sec. IV-C: "Unlike [16]"); the gain at 10
+        # by default (the audit's aligned reading), at 1 in the former default ig_x1
+        assert reward == weight * ig - d
     # The variance-adaptive weight is an option; a gmm_ig reward on a non-GMM encoder is refused.
     assert GMMIGRL(variant="variance_adaptive").reward_config().variance_adaptive is True
     with pytest.raises(ValueError, match="needs the 'gmm' encoder"):
