@@ -40,7 +40,8 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
     - **Audit** (docs/learned_planners.md, section 3; issue 22, item 3): with I at weight 1 this
       reward pays ``head_to_estimate`` more than Infotaxis (discounted, env1 -30.2 [-37.2, -23.6],
       env2 -27.4 [-33.1, -21.9]); the drive does not change the order.  The reward is not public, so
-      the weight of I is open: at 10 env1 does not separate them (-3.8 [-16.0, +7.6]); at 30
+      the weight of I is open: at 10 they do not separate (env1 -3.8 [-16.0, +7.6], env2 +4.8
+      [-4.4, +13.9]); at 30
       Infotaxis out-scores ``head_to_estimate`` (env1 +54.8 [+27.8, +82.2], env2 +76.4 [+53.3,
       +98.3]), which out-scores random (+248.0, +200.3), so 30 is the default, chosen on the audit's
       validation scenarios.  The former default is the labelled variant ``mi_x1`` (its checkpoints

@@ -42,7 +42,8 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
     - **Audit** (docs/learned_planners.md, section 3; issue 22, item 3): with I at weight 1 this
       reward pays ``head_to_estimate`` more than Infotaxis (discounted, env1 -31.1 [-37.9, -24.7],
       env2 -28.3 [-34.0, -22.9]).  PC-DQN's reward is not public, so the weight of I is a reading the
-      source leaves open; at 30 Infotaxis out-scores ``head_to_estimate`` (env1 +53.9 [+27.1, +81.1],
+      source leaves open; at 10 they do not separate (env1 -4.7 [-16.7, +6.4], env2 +3.9 [-5.1,
+      +12.9]); at 30 Infotaxis out-scores ``head_to_estimate`` (env1 +53.9 [+27.1, +81.1],
       env2 +75.4 [+52.5, +97.2]), which out-scores random (+246.8, +199.5), so 30 is the default,
       chosen on the audit's validation scenarios.  The former default is the labelled variant
       ``mi_x1`` (its checkpoints relabelled, not retrained: ``scripts/relabel_training.py``).

@@ -86,6 +86,12 @@ LEGACY_GRID = "public code's reading grid (20 values over z ± 3σ)"
 #: (planner, training variant, row name).  Each is pooled over its seeds like a main row.
 SOURCE_RULES = (("mvg_rddpg", "park_env", "MVG-RDDPG, Park's env rules"), ("agdc", "shi_env", "AGDC, Shi's env rules"))
 SOURCE_RULES_TITLE = "the public codes' own training rules (clip at the edge, their goal tests)"
+#: Table III's rows of the rewards that were the defaults until issue 22 made the audit's aligned readings
+#: the defaults (docs/learned_planners.md, section 3): (planner, training variant, row name), pooled over
+#: their seeds like a main row.
+FORMER_DEFAULTS = (("pc_dqn", "mi_x1", "PC-DQN, I weighted 1"), ("aid_rl", "mi_x1", "AID-RL, I weighted 1"),
+                   ("gmm_ig_rl", "ig_x1", "GMM IG-RL, gain weighted 1"))
+FORMER_DEFAULTS_TITLE = "the former default rewards (weight 1: the defaults before issue 22's aligned readings)"
 #: One line per fixed explanatory row of Table III (its folder leaf -> what the row is).
 EXPLAINED_ROWS = {
     "random_heading": "a uniformly random heading each step, redrawn when its move would leave the area; the floor "
@@ -106,6 +112,12 @@ EXPLAINED_ROWS = {
                            "success like every row (method card)",
     "agdc__shi_env": "AGDC trained under Shi's boundary rule (`shi_env`: the position clipped at the edge, no "
                      "penalty beyond the -1 of every step) and scored under the same clip rule (method card)",
+    **{f"{k}__mi_x1": f"{name} with CIG-RL's Eq. 19 as written (I weighted 1), its default until issue 22; the "
+                      "reward audit ranks `head_to_estimate` above Infotaxis under it, so the default weights I "
+                      "by 30 (method card)" for k, name in (("pc_dqn", "PC-DQN"), ("aid_rl", "AID-RL"))},
+    "gmm_ig_rl__ig_x1": "GMM IG-RL with its information gain weighted 1, its default until issue 22; the reward "
+                        "audit ranks `head_to_estimate` above Infotaxis under it, so the default weights the gain "
+                        "by 10 (method card)",
 }
 FILES = ("table3", "table4", "table5", "table6", "stop_rule", "robustness")
 
@@ -411,7 +423,13 @@ class Builder:
             mains |= {f.rel for g in groups.values() for f in g}
             source.rows += self.group_rows(b, rule, f"{name} (`{key}__{variant}`)", groups, envs, metrics, {},
                                            tests)
-        sections += [floors, heads, grid, source]
+        former = Section(x + FORMER_DEFAULTS_TITLE)
+        for key, variant, name in FORMER_DEFAULTS:
+            groups = {env: self.main_group(rule, env, key, variant_ok=lambda v, want=variant: v == want)
+                      for env in envs}
+            mains |= {f.rel for g in groups.values() for f in g}
+            former.rows += self.group_rows(b, rule, f"{name} (`{key}__{variant}`)", groups, envs, metrics, {}, tests)
+        sections += [floors, heads, grid, source] + ([former] if former.rows else [])
         fixed = {leaf for leaf, _ in FLOORS} | {f"{k}__h{n}" for k, _ in PAPER_PLANNERS[:2] for n in (8, 16)} \
             | {f"{k}__legacy_grid" for k, _ in PAPER_PLANNERS[:2]}
         paper_keys = [k for k, _ in PAPER_PLANNERS]

@@ -135,9 +135,9 @@ class RewardConfig:
 #: papers publish no reward, so they get CIG-RL's (Eq. 19-20) and the weight of I is a reading their
 #: sources leave open.  The reward audit (docs/learned_planners.md, section 3; 60 validation scenarios)
 #: ranks Infotaxis > head_to_estimate > random_heading, intervals apart, at 30 on env1 and env2 for
-#: both agents, and not at 1 (head_to_estimate first by 27-31 discounted points) or at 10 (AID-RL's
-#: env1 difference -3.8 [-16.0, +7.6]: not resolved).  CIG-RL keeps Eq. 19's weight 1: its paper
-#: states it.
+#: both agents; not at 1 (head_to_estimate first by 27-31 discounted points) and not at 10 (Infotaxis
+#: minus head_to_estimate between -4.7 and +4.8, every interval across zero).  CIG-RL keeps Eq. 19's
+#: weight 1: its paper states it.
 ALIGNED_INFORMATION_WEIGHT = 30.0
 
 
