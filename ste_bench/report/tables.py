@@ -91,6 +91,7 @@ SOURCE_RULES_TITLE = "the public codes' own training rules (clip at the edge, th
 #: their seeds like a main row.
 FORMER_DEFAULTS = (("pc_dqn", "mi_x1", "PC-DQN, I weighted 1"), ("aid_rl", "mi_x1", "AID-RL, I weighted 1"),
                    ("gmm_ig_rl", "ig_x1", "GMM IG-RL, gain weighted 1"))
+FORMER_LEAVES = frozenset(f"{key}__{variant}" for key, variant, _ in FORMER_DEFAULTS)
 FORMER_DEFAULTS_TITLE = "the former default rewards (weight 1: the defaults before issue 22's aligned readings)"
 #: One line per fixed explanatory row of Table III (its folder leaf -> what the row is).
 EXPLAINED_ROWS = {
@@ -428,7 +429,9 @@ class Builder:
             groups = {env: self.main_group(rule, env, key, variant_ok=lambda v, want=variant: v == want)
                       for env in envs}
             mains |= {f.rel for g in groups.values() for f in g}
-            former.rows += self.group_rows(b, rule, f"{name} (`{key}__{variant}`)", groups, envs, metrics, {}, tests)
+            if any(groups.values()):  # a suite without such folders has no such rows
+                former.rows += self.group_rows(b, rule, f"{name} (`{key}__{variant}`)", groups, envs, metrics, {},
+                                               tests)
         sections += [floors, heads, grid, source] + ([former] if former.rows else [])
         fixed = {leaf for leaf, _ in FLOORS} | {f"{k}__h{n}" for k, _ in PAPER_PLANNERS[:2] for n in (8, 16)} \
             | {f"{k}__legacy_grid" for k, _ in PAPER_PLANNERS[:2]}
@@ -470,7 +473,10 @@ class Builder:
             f"{MISSING} where the folder has not been measured on its current rows.",
             "Explanatory rows (docs/results.md, \"Explanatory rows\"), one line each:",
         ]
-        notes += [f"`{leaf}`: {line}." for leaf, line in EXPLAINED_ROWS.items()]
+        shown = {f"{key}__{variant}" for key, variant, _ in FORMER_DEFAULTS
+                 if any(self.main_group(rule, env, key, variant_ok=lambda v, want=variant: v == want) for env in envs)}
+        notes += [f"`{leaf}`: {line}." for leaf, line in EXPLAINED_ROWS.items()
+                  if leaf not in FORMER_LEAVES or leaf in shown]
         notes += [f"{line} (read from its manifest)." for line in explained]
         old = sorted({f.rel for key, _ in PAPER_PLANNERS for env in envs for f in self.main_group(rule, env, key)
                       if f.pre_protocol})
