@@ -424,12 +424,13 @@ class Builder:
             mains |= {f.rel for g in groups.values() for f in g}
             source.rows += self.group_rows(b, rule, f"{name} (`{key}__{variant}`)", groups, envs, metrics, {},
                                            tests)
-        former = Section(x + FORMER_DEFAULTS_TITLE)
+        former, former_shown = Section(x + FORMER_DEFAULTS_TITLE), set()
         for key, variant, name in FORMER_DEFAULTS:
             groups = {env: self.main_group(rule, env, key, variant_ok=lambda v, want=variant: v == want)
                       for env in envs}
             mains |= {f.rel for g in groups.values() for f in g}
-            if any(groups.values()):  # a suite without such folders has no such rows
+            if any(groups.values()):  # a suite without such folders has no such rows (nor notes)
+                former_shown.add(f"{key}__{variant}")
                 former.rows += self.group_rows(b, rule, f"{name} (`{key}__{variant}`)", groups, envs, metrics, {},
                                                tests)
         sections += [floors, heads, grid, source] + ([former] if former.rows else [])
@@ -473,10 +474,8 @@ class Builder:
             f"{MISSING} where the folder has not been measured on its current rows.",
             "Explanatory rows (docs/results.md, \"Explanatory rows\"), one line each:",
         ]
-        shown = {f"{key}__{variant}" for key, variant, _ in FORMER_DEFAULTS
-                 if any(self.main_group(rule, env, key, variant_ok=lambda v, want=variant: v == want) for env in envs)}
         notes += [f"`{leaf}`: {line}." for leaf, line in EXPLAINED_ROWS.items()
-                  if leaf not in FORMER_LEAVES or leaf in shown]
+                  if leaf not in FORMER_LEAVES or leaf in former_shown]
         notes += [f"{line} (read from its manifest)." for line in explained]
         old = sorted({f.rel for key, _ in PAPER_PLANNERS for env in envs for f in self.main_group(rule, env, key)
                       if f.pre_protocol})
