@@ -30,7 +30,8 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
       as PC-DQN: 30 I(p_{t+1}) minus the variance-weighted distance, +10 on a successful convergence,
       -5 for a move out of the area; ``mi_x<k>`` weights I by k, ``mi_x1`` is Eq. 19 as written, the
       default before issue 22) plus the drive (``HighReadingDrive``): ``drive`` = 0.5 on each step
-      whose reading exceeds every earlier reading of the episode.  ``drive_<x>`` varies it, ``no_drive`` removes it.
+      whose reading exceeds every earlier reading of the episode.  ``drive_<x>`` varies it,
+      ``no_drive`` removes it.
     - **Why**: the shared reward, the paper's being unknown, so the learned baselines differ in method.
       A new-maximum bonus is the concentration-seeking reward of the same literature (MVG-RDDPG's
       +0.1), what a greedy Q-learner exploits by moving up the concentration, and it responds to a
@@ -41,10 +42,9 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
       reward pays ``head_to_estimate`` more than Infotaxis (discounted, env1 -30.2 [-37.2, -23.6],
       env2 -27.4 [-33.1, -21.9]); the drive does not change the order.  The reward is not public, so
       the weight of I is open: at 10 they do not separate (env1 -3.8 [-16.0, +7.6], env2 +4.8
-      [-4.4, +13.9]); at 30
-      Infotaxis out-scores ``head_to_estimate`` (env1 +54.8 [+27.8, +82.2], env2 +76.4 [+53.3,
-      +98.3]), which out-scores random (+248.0, +200.3), so 30 is the default, chosen on the audit's
-      validation scenarios.  The former default is the labelled variant ``mi_x1`` (its checkpoints
+      [-4.4, +13.9]); at 30 Infotaxis out-scores ``head_to_estimate`` (env1 +54.8 [+27.8, +82.2],
+      env2 +76.4 [+53.3, +98.3]), which out-scores random (+248.0, +200.3), so 30 is the default,
+      chosen on the audit's validation scenarios.  The former default is the labelled variant ``mi_x1`` (its checkpoints
       relabelled, not retrained: ``scripts/relabel_training.py``).
 * **Goal test**
     - **Public**: not public; the CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps

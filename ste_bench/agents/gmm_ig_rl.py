@@ -94,9 +94,9 @@ aspect: what the sources do (**Public**), what this code does (**Ours**), and **
 Variants: ``default``; ``mi`` (the expected MI of CIG-RL's Eq. 16 over the particle belief in place of
 the GMM gain, at Eq. 19's weight 1: CIG-RL's ``wo_pf_variance`` reward on this DQN);
 ``variance_adaptive`` (CIG-RL's weight 1/sqrt(max(tr Cov_n, 0.01)) on d: the one difference Sec. IV-C
-names); ``info_only`` (10 IG_t alone);
-``gmm_xy`` (GMM over (x, y)); ``headings_<n>``; ``components_<n>`` (L); ``ig_x<k>`` (IG_t times k in
-place of 10; ``ig_x1`` is the default before issue 22); composable with ``+``.
+names); ``info_only`` (10 IG_t alone); ``gmm_xy`` (GMM over (x, y)); ``headings_<n>``;
+``components_<n>`` (L); ``ig_x<k>`` (IG_t times k in place of 10; ``ig_x1`` is the default before
+issue 22); composable with ``+``.
 """
 
 from __future__ import annotations

@@ -29,8 +29,9 @@ Reconstruction choices (the paper leaves them open; recorded in the CIG-RL metho
 **Scale** (a study arm, not in the paper): ``scale`` multiplies the whole extrinsic reward of a step
 (step reward, success bonus and out-of-area penalty alike); 1 by default (unchanged, bit for bit).
 
-**Information weight** (a study arm and a labelled variant: Eq. 19 weighs I and the distance term
-alike): ``information_weight`` multiplies I(p_{t+1}) in the step reward; 1 by default (bit for bit).
+**Information weight** (for CIG-RL a study arm and a labelled variant: Eq. 19 weighs I and the distance
+term alike): ``information_weight`` multiplies I(p_{t+1}) in the step reward; 1 by default (bit for
+bit), 30 in PC-DQN's and AID-RL's defaults (``aligned_shared_reward``), 10 in GMM IG-RL's.
 Why: I averages 0.05-0.10 nats per step while the weighted distance term is 0.2-0.9 (measured on the
 committed ``short`` trainings), so the step reward of Eq. 19 is mostly "approach the estimate", the
 behaviour of the ``head_to_estimate`` floor that the ``short`` policies match.
@@ -87,9 +88,10 @@ class RewardConfig:
             size, and SAC's entropy term (target -1, coefficient from 1) is another: the relative
             scale of the three decides what the critic learns, and the paper does not fix it.
             ``reward_x<k>`` variants of CIG-RL (``reward_x0.1``).  Recorded only when set.
-        information_weight: factor on I(p_{t+1}) in the step reward (Eq. 19 has 1); >= 0.  NOT the
-            paper's reward when set: a labelled variant (``mi_x<k>``, e.g. ``mi_x10``).  Recorded only
-            when set.
+        information_weight: factor on I(p_{t+1}) in the step reward (Eq. 19 has 1); >= 0.  For CIG-RL
+            NOT the paper's reward when set: a labelled variant (``mi_x<k>``, e.g. ``mi_x10``).  PC-DQN's
+            and AID-RL's defaults set 30 and GMM IG-RL's 10 (their papers publish no weights: the
+            audit's aligned readings, ``aligned_shared_reward``).  Recorded only when set.
         information_kind: what the information term is (``INFORMATION_KINDS``): ``"mi"`` (default), I(p_{t+1})
             of Eq. 16, the expected information gain of the move under the particle belief before the
             reading; ``"gmm_ig"``, the realised GMM information gain H(g_t) - H(g_{t+1}) of the step
