@@ -45,7 +45,7 @@ from pathlib import Path
 
 from ste_bench import provenance
 from ste_bench.agents.common.binding import training_dir
-from ste_bench.agents.common.checkpoint import results_label
+from ste_bench.agents.common.checkpoint import MANIFEST_NAME, CheckpointError, read_manifest, results_label
 from ste_bench.agents.common.configs import config_to_dict
 from ste_bench.registry import planner_class
 from ste_bench.report.move_stats import read_move_stats, write_move_stats
@@ -57,12 +57,6 @@ SKIPPED_TOP = ("train", "_scratch", "pre_protocol")
 
 class RelabelError(Exception):
     """A relabel that would change more than the label, or would overwrite something."""
-
-
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=2) + "\n")
-    tmp.replace(path)
 
 
 def _relabel_rows(csv_path: Path, old: str, new: str) -> str:
@@ -92,7 +86,9 @@ def _relabel_rows(csv_path: Path, old: str, new: str) -> str:
 
 def relabel(train_dir: Path, new_variant: str, why: str, results_root: Path, dry_run: bool) -> list[str]:
     """Relabel one training folder and its results folders; returns what was (or would be) done."""
-    manifest = json.loads((train_dir / "manifest.json").read_text())
+    manifest = read_manifest(train_dir)
+    if manifest is None:
+        raise RelabelError(f"{train_dir} has no manifest.json; give a training folder made by `ste-bench train`")
     agent, env, seed = manifest["agent"], manifest["env"]["name"], manifest["seed"]
     profile, old_variant = manifest["profile"]["name"], manifest.get("variant", "default")
     cls = planner_class(agent)
@@ -111,7 +107,7 @@ def relabel(train_dir: Path, new_variant: str, why: str, results_root: Path, dry
     done = [f"train {train_dir} -> {new_train}"]
     moves = []
     old_label, new_label = results_label(manifest, env), results_label(new_manifest, env)
-    for mf in sorted(results_root.glob("**/manifest.json")):
+    for mf in sorted(results_root.glob(f"**/{records.MANIFEST_NAME}")):
         rel = mf.relative_to(results_root)
         if rel.parts[0] in SKIPPED_TOP:
             continue
@@ -136,7 +132,7 @@ def relabel(train_dir: Path, new_variant: str, why: str, results_root: Path, dry
                  for old, new, m, lab, lab_new in moves]
     new_train.parent.mkdir(parents=True, exist_ok=True)
     shutil.move(str(train_dir), str(new_train))
-    _write_json(new_train / "manifest.json", new_manifest)
+    provenance.write_json_atomic(new_train / MANIFEST_NAME, new_manifest)
     ckpt = str(new_train.resolve().relative_to(REPO)) if new_train.resolve().is_relative_to(REPO) else str(new_train)
     stats = read_move_stats(results_root)
     for old, new, m, _, lab_new, csv_text in rewritten:
@@ -149,7 +145,7 @@ def relabel(train_dir: Path, new_variant: str, why: str, results_root: Path, dry
         shutil.move(str(old), str(new))
         with (new / records.CSV_NAME).open("w", newline="") as fh:
             fh.write(csv_text)
-        _write_json(new / "manifest.json", m)
+        records.write_manifest(new, m)
         line = stats.pop(str(old.relative_to(results_root)), None)
         if line is not None:  # the replayed moves are the same; only the rows' sha256 follows the label
             key = str(new.relative_to(results_root))
@@ -171,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         for line in relabel(args.train_dir, args.new_variant, args.why, args.results, args.dry_run):
             print(("would move " if args.dry_run else "moved ") + line)
-    except (RelabelError, FileNotFoundError, KeyError, ValueError) as exc:
+    except (RelabelError, CheckpointError, FileNotFoundError, KeyError, ValueError) as exc:
         print(f"relabel_training: {exc}", file=sys.stderr)
         return 1
     return 0
