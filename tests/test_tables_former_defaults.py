@@ -5,49 +5,24 @@ note."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from ste_bench.report import tables as T
-from ste_bench.runner.rows import HEADER_LINE, format_row
+
+from .synthetic_results import learned_folder
 
 N = 200
 PAPER = Path(__file__).resolve().parent.parent / "paper_tables" / "paper_numbers.toml"
 
 
 def _folder(root: Path, env: str, planner: str, variant: str, seed: int, sr: float) -> None:
-    """A learned planner's results folder as ``ste-bench run --checkpoint`` names it, SR exactly ``sr``."""
-    label = ("short" if variant == "default" else f"{variant}-short") + (f"-seed{seed}" if seed else "")
-    d = root / env / f"{planner}__{label}"
-    d.mkdir(parents=True)
+    """A learned planner's results folder with SR exactly ``sr`` over ``N`` scenarios."""
     success = np.zeros(N, dtype=bool)
     success[: round(sr * N)] = True
-    rows = [HEADER_LINE]
-    for sid, ok in enumerate(np.random.default_rng(seed).permutation(success)):
-        steps = 50 if ok else 300
-        rows.append(format_row({
-            "planner": planner, "env": env, "env_version": 1, "variant": label, "scenario_id": sid,
-            "episode_seed": 1000 + sid, "success": bool(ok), "converged": bool(ok), "error_m": 0.5 if ok else 5.0,
-            "est_x": 10.0, "est_y": 20.0, "steps": steps, "distance_m": 2.0 * steps,
-            "reason": "converged" if ok else "max_steps", "final_stat": 0.05 if ok else 3.0, "n_resamples": 0,
-            "n_decisions": steps, "decision_time_mean_s": 1e-3, "decision_time_p95_s": 2e-3,
-            "decision_time_max_s": 3e-3, "wall_time_s": 0.1,
-        }))
-    (d / "episodes.csv").write_text("".join(rows), encoding="utf-8")
-    manifest = {
-        "config": {
-            "env": {"spec": {"name": env, "convergence_metric": "position_std_m", "convergence_threshold": 0.1}},
-            "planner": {"name": planner, "class": f"fixture:{planner}",
-                        "config": {"agent_config": {}, "variant": variant,
-                                   "checkpoint": {"env": env, "profile": "short", "seed": seed}}},
-            "variant": label, "scenarios": {"kind": "frozen"}, "schema": 1,
-        },
-        "runs": [{"status": "complete", "git_commit": "0" * 40, "n_requested": N, "n_new": N}],
-    }
-    (d / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    learned_folder(root, env, planner, seed, np.random.default_rng(seed).permutation(success), variant=variant)
 
 
 def _row(md: str, label: str) -> str:

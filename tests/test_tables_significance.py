@@ -13,7 +13,6 @@ test (``metrics.paired_pooled_comparison``: training seeds, then scenarios) disa
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 
@@ -22,7 +21,8 @@ import pytest
 
 from ste_bench.report import metrics as M
 from ste_bench.report import tables as T
-from ste_bench.runner.rows import HEADER_LINE, format_row
+
+from .synthetic_results import learned_folder
 
 N = 400
 PAPER = Path(__file__).resolve().parent.parent / "paper_tables" / "paper_numbers.toml"
@@ -42,36 +42,6 @@ def _with_extra(base: np.ndarray, k: int, seed: int) -> np.ndarray:
     return out
 
 
-def _folder(root: Path, env: str, planner: str, seed: int, success: np.ndarray) -> None:
-    leaf = f"{planner}__short" + (f"-seed{seed}" if seed else "")
-    d = root / env / leaf
-    d.mkdir(parents=True)
-    label = leaf.split("__", 1)[1]
-    rows = [HEADER_LINE]
-    for sid, ok in enumerate(success):
-        steps = 50 if ok else 300
-        rows.append(format_row({
-            "planner": planner, "env": env, "env_version": 1, "variant": label, "scenario_id": sid,
-            "episode_seed": 1000 + sid, "success": bool(ok), "converged": bool(ok), "error_m": 0.5 if ok else 5.0,
-            "est_x": 10.0, "est_y": 20.0, "steps": steps, "distance_m": 2.0 * steps,
-            "reason": "converged" if ok else "max_steps", "final_stat": 0.05 if ok else 3.0, "n_resamples": 0,
-            "n_decisions": steps, "decision_time_mean_s": 1e-3, "decision_time_p95_s": 2e-3,
-            "decision_time_max_s": 3e-3, "wall_time_s": 0.1,
-        }))
-    (d / "episodes.csv").write_text("".join(rows), encoding="utf-8")
-    manifest = {
-        "config": {
-            "env": {"spec": {"name": env, "convergence_metric": "position_std_m", "convergence_threshold": 0.1}},
-            "planner": {"name": planner, "class": f"fixture:{planner}",
-                        "config": {"agent_config": {}, "variant": "default",
-                                   "checkpoint": {"env": env, "profile": "short", "seed": seed}}},
-            "variant": label, "scenarios": {"kind": "frozen"}, "schema": 1,
-        },
-        "runs": [{"status": "complete", "git_commit": "0" * 40, "n_requested": N, "n_new": N}],
-    }
-    (d / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-
-
 @pytest.fixture(scope="module")
 def results(tmp_path_factory) -> tuple[Path, dict]:
     root = tmp_path_factory.mktemp("significance") / "results"
@@ -82,9 +52,9 @@ def results(tmp_path_factory) -> tuple[Path, dict]:
     row2 = [_with_extra(same, 5, 7), _with_extra(same, 100, 8)]
     for env, ref, row in (("env1", ref1, row1), ("env2", ref2, row2)):
         for seed, s in enumerate(ref):
-            _folder(root, env, "cig_rl", seed, s)
+            learned_folder(root, env, "cig_rl", seed, s)
         for seed, s in enumerate(row):
-            _folder(root, env, "pc_dqn", seed, s)
+            learned_folder(root, env, "pc_dqn", seed, s)
     return root, {"env1": (row1, ref1), "env2": (row2, ref2)}
 
 
