@@ -233,6 +233,12 @@ class Builder:
                 return tuple(chosen[s] for s in sorted(chosen))
         return ()
 
+    def variant_groups(self, rule: str, envs: tuple[str, ...], planner: str,
+                       variant: str) -> dict[str, tuple[Folder, ...]]:
+        """Per env, the folders of ``planner`` trained as ``variant``, pooled like a main row
+        (``main_group``): the rows of ``SOURCE_RULES`` and ``FORMER_DEFAULTS``."""
+        return {env: self.main_group(rule, env, planner, variant_ok=lambda v: v == variant) for env in envs}
+
     def reference(self, rule: str, env: str) -> Folder | None:
         g = self.main_group(rule, env, "cig_rl")
         return g[0] if g else None
@@ -419,15 +425,13 @@ class Builder:
                                           metrics, True, tests, expect={"reading_grid": "legacy"})
         source = Section(x + SOURCE_RULES_TITLE)
         for key, variant, name in SOURCE_RULES:
-            groups = {env: self.main_group(rule, env, key, variant_ok=lambda v, want=variant: v == want)
-                      for env in envs}
+            groups = self.variant_groups(rule, envs, key, variant)
             mains |= {f.rel for g in groups.values() for f in g}
             source.rows += self.group_rows(b, rule, f"{name} (`{key}__{variant}`)", groups, envs, metrics, {},
                                            tests)
         former, former_shown = Section(x + FORMER_DEFAULTS_TITLE), set()
         for key, variant, name in FORMER_DEFAULTS:
-            groups = {env: self.main_group(rule, env, key, variant_ok=lambda v, want=variant: v == want)
-                      for env in envs}
+            groups = self.variant_groups(rule, envs, key, variant)
             mains |= {f.rel for g in groups.values() for f in g}
             if any(groups.values()):  # a suite without such folders has no such rows (nor notes)
                 former_shown.add(f"{key}__{variant}")
