@@ -8,6 +8,8 @@ Layout of a training folder::
                         with a "note" when an invocation ended early), sha256 of model.zip
     train_log.csv       one row per training episode (Figs. 5 and 7 of the paper)
     replay_buffer.pkl   the replay buffer at the last checkpoint (for resuming; not committed)
+    snapshots/model-<S>.zip   the model at S env steps (``profiles.snapshot_steps``): the points of
+                        the validation curve; the manifest's "snapshots" maps each S to its sha256
 
 Writes are atomic (temporary file + rename), so an interruption leaves the previous checkpoint intact.
 """
@@ -24,6 +26,9 @@ MANIFEST_NAME = "manifest.json"
 LOG_NAME = "train_log.csv"
 BUFFER_NAME = "replay_buffer.pkl"
 SCHEMA = 1
+SNAPSHOT_DIR = "snapshots"
+#: The manifest's {env steps (text): sha256} of the snapshots taken up to its checkpoint.
+SNAPSHOTS_KEY = "snapshots"
 
 
 class CheckpointError(ValueError):
@@ -36,6 +41,11 @@ def sha256_file(path: Path) -> str:
         for block in iter(lambda: fh.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
+
+
+def snapshot_path(directory: Path, env_steps: int) -> Path:
+    """The file of a training folder's snapshot at ``env_steps``."""
+    return Path(directory) / SNAPSHOT_DIR / f"model-{int(env_steps)}.zip"
 
 
 def read_manifest(directory: Path) -> dict | None:

@@ -1,6 +1,9 @@
 """Named training budgets: ``smoke`` (seconds, tests), ``screen`` (the first third of ``short``, for
-screening study arms), ``short`` (one CPU core, about 30 min), ``paper`` (the paper's 80,000 episodes,
-Sec. V-A, for a cluster or GPU).
+screening study arms), ``short`` (one CPU core, about 30 min), ``long`` (``short`` to 1,000,000 env
+steps), ``paper`` (the paper's 80,000 episodes, Sec. V-A, for a cluster or GPU).
+
+Every profile but ``smoke`` keeps snapshots of the model on the way (``snapshot_steps``): the points of
+a training's validation curve.
 
 A budget is fixed in environment steps (``total_steps``) or in episodes (``max_episodes``), never in
 wall time, so the same profile and seed give the same amount of training on any machine.  The
@@ -53,6 +56,37 @@ class TrainingProfile:
         return asdict(self)
 
 
+#: Snapshot schedule (``snapshot_steps``): these first, then one every ``SNAPSHOT_EVERY`` up to
+#: ``SNAPSHOT_COARSE_FROM``, then one every ``SNAPSHOT_COARSE_EVERY``.
+FIRST_SNAPSHOTS = (50_000, 100_000, 150_000)
+SNAPSHOT_EVERY = 100_000
+SNAPSHOT_COARSE_FROM = 1_000_000
+SNAPSHOT_COARSE_EVERY = 1_000_000
+
+
+def snapshot_steps(profile: TrainingProfile) -> tuple[int, ...]:
+    """The env steps at which a training under ``profile`` saves a snapshot of its model, all below its
+    budget (the final model, ``model.zip``, is the curve's last point): 50k, 100k, 150k, then every
+    100k to 1M (200k, 300k, ...), then every 1M (so `paper`'s 50M-step safety net means 58 snapshots,
+    not 500).  None for ``smoke``, whose models prove plumbing only.
+
+    Why fixed env steps, not fractions of the budget: a `short` and a `long` training of the same seed
+    then share their first points, and every curve reads on one axis.
+
+    Returns:
+        Increasing env-step counts (int).
+    """
+    if profile.name == "smoke":
+        return ()
+    steps = list(FIRST_SNAPSHOTS)
+    step = FIRST_SNAPSHOTS[-1]
+    while step < profile.total_steps:
+        step = (step // SNAPSHOT_EVERY + 1) * SNAPSHOT_EVERY if step < SNAPSHOT_COARSE_FROM else \
+            step + SNAPSHOT_COARSE_EVERY
+        steps.append(step)
+    return tuple(s for s in steps if s < profile.total_steps)
+
+
 PROFILES: dict[str, TrainingProfile] = {
     # Seconds: for tests only.  A few hundred steps of a small filter; proves the plumbing, not a policy.
     "smoke": TrainingProfile("smoke", total_steps=400, max_episodes=0, learning_starts=100, buffer_size=5_000,
@@ -72,6 +106,12 @@ PROFILES: dict[str, TrainingProfile] = {
     "screen": TrainingProfile("screen", total_steps=50_000, max_episodes=0, learning_starts=5_000,
                               buffer_size=1_000_000, batch_size=256, checkpoint_every=10_000,
                               log_every_episodes=20, n_particles=2000, max_steps=300),
+    # `short` with a budget of 1,000,000 env steps, every other setting equal: exploration and warm-up
+    # are absolute env steps, so the first 150,000 steps explore as a `short` training does.  One core:
+    # 16 min (AGDC) to 3.1 h (CIG-RL) per training (docs/performance.md).
+    "long": TrainingProfile("long", total_steps=1_000_000, max_episodes=0, learning_starts=5_000,
+                            buffer_size=1_000_000, batch_size=256, checkpoint_every=10_000,
+                            log_every_episodes=20, n_particles=2000, max_steps=300),
     # The paper: 80,000 episodes (Sec. V-A); the step budget is only a safety net.
     "paper": TrainingProfile("paper", total_steps=50_000_000, max_episodes=80_000, learning_starts=10_000,
                              buffer_size=1_000_000, batch_size=256, checkpoint_every=100_000,

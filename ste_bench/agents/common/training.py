@@ -40,11 +40,14 @@ from .checkpoint import (
     MANIFEST_NAME,
     MODEL_NAME,
     SCHEMA,
+    SNAPSHOT_DIR,
+    SNAPSHOTS_KEY,
     CheckpointError,
     read_manifest,
     sha256_file,
+    snapshot_path,
 )
-from .profiles import TrainingProfile
+from .profiles import TrainingProfile, snapshot_steps
 
 if TYPE_CHECKING:
     import gymnasium as gym
@@ -115,6 +118,8 @@ class _TrainingCallback(BaseCallback):
         if self.locals["dones"][0]:
             run.log_episode(self.model, info, self._ret, self._len)
             self._ret, self._len = 0.0, 0
+        if self.model.num_timesteps in run.snapshot_due:
+            run.save_snapshot(self.model)  # before the checkpoint of the same step, which records it
         if self.model.num_timesteps - run.last_checkpoint_step >= run.profile.checkpoint_every:
             run.save_checkpoint(self.model, status="running")
         run.bar.update(1)
@@ -132,6 +137,12 @@ class _Run:
         self.wall_before = float(manifest.get("wall_time_s", 0.0))
         self.t0 = time.perf_counter()
         self.last_checkpoint_step = int(manifest.get("env_steps", 0))
+        #: Snapshots still to take, and those taken ({env steps as text: sha256}); the manifest of the
+        #: next checkpoint records them.
+        self.snapshots = {k: v for k, v in manifest.get(SNAPSHOTS_KEY, {}).items()
+                          if int(k) <= self.last_checkpoint_step}
+        self.snapshot_due = {s for s in snapshot_steps(profile) if s > self.last_checkpoint_step}
+        _drop_stale_snapshots(directory, self.snapshots)
         self._log = open(directory / LOG_NAME, "a", newline="")
         self._writer = csv.writer(self._log)
         from tqdm import tqdm
@@ -160,6 +171,27 @@ class _Run:
         except OSError as err:  # a full disk surfaces when the buffer is flushed: name the file
             raise OSError(err.errno, err.strerror or str(err), str(self.dir / LOG_NAME)) from err
 
+    def save_snapshot(self, model) -> None:
+        """The model as it is now, as ``snapshots/model-<env steps>.zip`` (temporary file and rename):
+        one point of the training's validation curve (``report.learning_curve``).  Policy and
+        optimisers as in model.zip, no replay buffer."""
+        steps = int(model.num_timesteps)
+        folder = self.dir / SNAPSHOT_DIR
+        final, tmp = snapshot_path(self.dir, steps), folder / f"model-{steps}.tmp.zip"
+        try:
+            folder.mkdir(exist_ok=True)
+            model.save(tmp)
+            digest = sha256_file(tmp)
+        except (OSError, RuntimeError) as err:
+            tmp.unlink(missing_ok=True)
+            if isinstance(err, RuntimeError) and not _is_write_failure(err):
+                raise
+            raise OSError(getattr(err, "errno", None) or errno.EIO, getattr(err, "strerror", None) or str(err),
+                          str(final)) from err
+        tmp.replace(final)
+        self.snapshots[str(steps)] = digest
+        self.snapshot_due.discard(steps)
+
     def save_checkpoint(self, model, status: str) -> None:
         """Model, replay buffer and manifest, each written to a temporary name first and renamed only
         when all three are written, so a failed write (a full disk) leaves the previous checkpoint
@@ -182,6 +214,7 @@ class _Run:
                 "env_steps_per_s": round(model.num_timesteps / wall, 2) if wall > 0 else None,
                 "grad_steps_per_s": round(model._n_updates / wall, 2) if wall > 0 else None,
                 "scenario_stream": {"seed": env.train_seed, "next_episode": self.episodes},
+                **({SNAPSHOTS_KEY: dict(self.snapshots)} if self.snapshots else {}),
                 "model_sha256": sha256_file(tmp_model), "updated": provenance.now_iso(),
             }
             writing = self.dir / MANIFEST_NAME
@@ -217,6 +250,17 @@ class _Run:
         except OSError:  # the rows are flushed at every checkpoint; an error on the way out says more
             pass
         self.bar.close()
+
+
+def _drop_stale_snapshots(directory: Path, kept: dict) -> None:
+    """Remove the snapshot files the resume point does not record (taken after the last checkpoint by
+    an interrupted run; the resumed run takes them again)."""
+    folder = directory / SNAPSHOT_DIR
+    if not folder.is_dir():
+        return
+    for path in folder.glob("model-*.zip"):
+        if path.name not in {snapshot_path(directory, int(k)).name for k in kept}:
+            path.unlink(missing_ok=True)
 
 
 def _is_write_failure(err: RuntimeError) -> bool:
