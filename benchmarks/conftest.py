@@ -13,7 +13,10 @@ Convention for adding a benchmark (any file ``benchmarks/test_bench_*.py``):
   ``[numpy]`` for the NumPy twin and ``[numba]`` (or ``[numba-<variant>]``) for the fast kernels; as
   the last of several ids (``[infotaxis-numpy]``, ``[infotaxis-numba-table]``) works too;
 * the target goes into ``benchmark.extra_info``: ``"target_ratio"`` (min numpy/numba median ratio)
-  and/or ``"target_max_s"`` (max numba median, seconds); or into ``TARGETS`` below by group name.
+  and/or ``"target_max_s"`` (max numba median, seconds); or into ``TARGETS`` below by group name;
+* a cost bound against another operation of the same run: ``extra_info["relative_to"] = "<group>"``
+  and ``extra_info["target_max_relative"] = x`` on the "[numba]" benchmark (its median at most x
+  times that group's "[numba]" median); these get a second table.
 
 At the end of the session this conftest prints a compact markdown table
 ``operation | numpy median | numba median | ratio | target | met`` (one row per non-numpy variant)
@@ -91,7 +94,25 @@ def summary_table(benchmarks) -> str:
             name = group if impl == "numba" else f"{group} [{impl}]"
             lines.append(f"| {name} | {_fmt_time(t_np)} | {_fmt_time(t)} | "
                          f"{f'{ratio:.1f}x' if ratio else '-'} | {target} | {'yes' if ok else 'NO'} |")
-    return "\n".join(lines)
+    relative = _relative_table(groups, raw)
+    return "\n".join(lines) + (("\n\n" + relative) if relative else "")
+
+
+def _relative_table(groups: dict, raw: dict) -> str:
+    """The ``relative_to`` bounds: each "[numba]" median against another group's "[numba]" median."""
+    lines = ["| operation | numba median | relative to | its median | ratio | target | met |",
+             "|---|---|---|---|---|---|---|"]
+    for group, bench_list in raw.items():
+        for b in bench_list:
+            other, bound = b.extra_info.get("relative_to"), b.extra_info.get("target_max_relative")
+            if not other or other not in groups or "numba" not in groups[other] or "numba" not in groups[group]:
+                continue
+            t, t_other = groups[group]["numba"], groups[other]["numba"]
+            ratio = t / t_other
+            ok = bound is None or ratio <= bound
+            lines.append(f"| {group} | {_fmt_time(t)} | {other} | {_fmt_time(t_other)} | {ratio:.2f}x | "
+                         f"{f'<= {bound:g}x' if bound else '-'} | {'yes' if ok else 'NO'} |")
+    return "\n".join(lines) if len(lines) > 2 else ""
 
 
 @pytest.hookimpl(trylast=True)

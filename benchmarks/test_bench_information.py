@@ -23,6 +23,12 @@ the planner's legacy kernel.  Compare its "[numba]" with the default groups' "[n
 the grid itself.  Targets: <= 1 ms and >= 4x over its NumPy twin (the twin has no erfc, so it is
 cheaper than the default decision's).
 
+Groups "space_aware_infotaxis decision" and "dcee decision": the same decision by the two planners
+on the one-reading posteriors (``belief.posterior``) -- "[numpy]": ``tests.reference.numpy_posterior
+.decision_np`` (whole-array NumPy over (4 candidates x 2000 particles x 50 cells), the NR erfc, the
+binned entropy as one einsum over a one-hot cell matrix), "[numba]": the planner.  Targets: >= 10x over
+NumPy, and (second table) a decision within 1.5x of Infotaxis's "[numba]" in the same run.
+
 Run: ``make bench`` or ``NUMBA_NUM_THREADS=1 .venv/bin/pytest -n 0 benchmarks/test_bench_information.py``.
 """
 
@@ -103,3 +109,27 @@ def test_grid_is_the_same_in_both():
     cand = np.array([[32.0, 30.0], [30.0, 32.0], [28.0, 30.0], [30.0, 28.0]])
     c = predicted_concentrations(b, cand, task.plume)
     assert np.allclose(make_grid(c, task.sensor).edges, ref.make_grid_np(c, task.sensor), rtol=1e-10)
+
+
+@pytest.mark.parametrize("impl", ["numpy", "numba"])
+@pytest.mark.parametrize("planner_name", ["space_aware_infotaxis", "dcee"])
+def test_posterior_decision(benchmark, planner_name, impl):
+    from ste_bench.registry import make_planner
+    from tests.reference import numpy_posterior as post_ref
+
+    task, obs = _setup()
+    benchmark.group = f"{planner_name} decision"
+    planner = make_planner(planner_name)
+    planner.reset(task, np.random.default_rng(0))
+    tag = "sai" if planner_name == "space_aware_infotaxis" else "dcee"
+    cell = getattr(planner.cfg, "cell_size", None)
+    expected = post_ref.decision_np(task, obs, tag, cell_size=cell)
+    benchmark.extra_info["target_ratio"] = 10.0
+    if impl == "numpy":
+        heading = benchmark(post_ref.decision_np, task, obs, tag, cell_size=cell)
+    else:
+        benchmark.extra_info["relative_to"] = "infotaxis decision"
+        benchmark.extra_info["target_max_relative"] = 1.5
+        planner.act(obs)  # compile outside the timing
+        heading = benchmark(planner.act, obs)
+    assert heading == pytest.approx(expected)

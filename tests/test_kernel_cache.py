@@ -26,6 +26,7 @@ SCORE_BELIEFS = textwrap.dedent(
     import sys
     import numpy as np
     from ste_bench.belief.information import belief_entropy, information_scores, legacy_candidate_scores
+    from ste_bench.belief.posterior import expected_posterior_trace, one_reading_posteriors
     from ste_bench.sim.plume import PlumeParams
     from ste_bench.sim.sensor import SensorModel
 
@@ -46,6 +47,11 @@ SCORE_BELIEFS = textwrap.dedent(
                 if kw.get("want_mi", True):
                     out[f"{b}_{tag}_mi"] = mi
             out[f"{b}_entropy"] = np.array([belief_entropy(arrays[3])])
+            for cell in (0.0, 2.0):
+                post = one_reading_posteriors(arrays, cand, plume, sensor, (0.0, 60.0, 0.0, 60.0), cell)
+                for name in ("pbar", "mean_x", "trace_cov", "mean_distance", "entropy_bits"):
+                    out[f"{b}_posterior{cell}_{name}"] = getattr(post, name)
+            out[f"{b}_posterior_trace"] = expected_posterior_trace(arrays, cand, plume, sensor)[0]
             z = float(rng.exponential(2.0))
             for score in ("infotaxis", "entrotaxis"):
                 for likelihood in ("suite", "public"):
@@ -94,14 +100,20 @@ def _njit_decorator(node: ast.FunctionDef) -> str | None:
     return None
 
 
-def test_every_information_kernel_calls_only_inline_functions_and_none_is_a_closure():
-    from ste_bench.belief import _information_kernels as K
+@pytest.mark.parametrize("module, expected", [
+    ("_information_kernels", {"cell_scores_kernel", "hz_kernel", "legacy_infotaxis_kernel",
+                              "legacy_entrotaxis_public_kernel", "table_scores_kernel"}),
+    ("_posterior_kernels", {"posterior_cells_kernel", "posterior_particles_kernel", "posterior_moments_kernel",
+                            "space_aware_cost_kernel"}),
+])
+def test_every_information_kernel_calls_only_inline_functions_and_none_is_a_closure(module, expected):
+    import importlib
 
+    K = importlib.import_module(f"ste_bench.belief.{module}")
     module_names = vars(K)
     tree = ast.parse(Path(K.__file__).read_text())
     kernels = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef) and _njit_decorator(n)}
-    assert {"cell_scores_kernel", "hz_kernel", "legacy_infotaxis_kernel", "legacy_entrotaxis_public_kernel",
-            "table_scores_kernel"} <= kernels.keys()
+    assert expected <= kernels.keys()
     nested = [n.name for k in kernels.values() for n in ast.walk(k) if isinstance(n, ast.FunctionDef) and n is not k]
     assert not nested, f"kernels defined inside kernels (closures): {nested}"
     n_dispatcher_calls = 0

@@ -17,7 +17,7 @@ def test_import_training_free_episodes_and_learned_configs_do_not_import_torch()
         from ste_bench.sim.scenario import frozen_eval_scenarios
         env = load_env("env1").replace(max_steps=5, n_particles=200)
         scenario = frozen_eval_scenarios(env)[0]
-        free = ("random_heading", "head_to_estimate", "infotaxis", "entrotaxis")
+        free = ("random_heading", "head_to_estimate", "infotaxis", "entrotaxis", "space_aware_infotaxis", "dcee")
         names = [n for n in registered() if n in free]
         for name in names:
             run_episode(make_planner(name), env, scenario)
