@@ -139,7 +139,8 @@ def _cmd_train(args) -> int:
                          "(torch is not installed)") from None
     torch.set_num_threads(args.threads)
     planner = cls(variant=args.variant)
-    directory = planner.learn(args.env, profile.name, Path(args.out), seed=args.seed, progress=not args.no_progress)
+    directory = planner.learn(args.env, profile.name, Path(args.out), seed=args.seed, progress=not args.no_progress,
+                              empty_buffer=args.resume_empty_buffer)
     from .agents.common.checkpoint import read_manifest
 
     m = read_manifest(directory) or {}
@@ -399,11 +400,14 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--agent", required=True, help="a learned planner, e.g. cig_rl")
     t.add_argument("--env", required=True, help="env1, env2 (or 1, 2), real_a, real_b, or a .toml path")
     t.add_argument("--profile", default="short",
-                   help="smoke (seconds), screen (the first 50k steps of short), short (~30 min, one core) or paper")
+                   help="smoke (seconds), screen (the first 50k steps of short), short (150k env steps), long (1M) or paper")
     t.add_argument("--variant", default="default", help="ablation / sensitivity variant (e.g. wo_curiosity, eta_2.5)")
     t.add_argument("--seed", type=int, default=0, help="training seed: scenario stream and network init (default 0)")
     t.add_argument("--out", default="results", help="results root (default: ./results); folder OUT/train/...")
     t.add_argument("--threads", type=int, default=1, help="torch threads (default 1: one core per training)")
+    t.add_argument("--resume-empty-buffer", action="store_true",
+                   help="resume a training whose replay_buffer.pkl is gone with an empty buffer (the manifest "
+                        "records it as buffer_lost_at; without this flag such a folder is refused)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.set_defaults(func=_cmd_train)
 

@@ -234,7 +234,8 @@ class LearnedPlanner(Planner):
     needs_training: ClassVar[bool] = True
 
     @abc.abstractmethod
-    def learn(self, env_name: str, profile: str, out_dir: Path, seed: int = 0, progress: bool = True) -> Path:
+    def learn(self, env_name: str, profile: str, out_dir: Path, seed: int = 0, progress: bool = True,
+              empty_buffer: bool = False) -> Path:
         """Train on the env's training branch of scenarios under a named budget profile.
 
         Args:
@@ -243,6 +244,8 @@ class LearnedPlanner(Planner):
             out_dir: results root; the training folder is made under ``out_dir/train/``.
             seed: training seed (selects the train-branch scenario stream and the learner's seed).
             progress: show a progress bar when stderr is a terminal.
+            empty_buffer: resume an interrupted training whose replay buffer is gone (recorded in its
+                manifest); without it such a folder is refused.
 
         Returns:
             The training folder (model, manifest, training log); an interrupted one is resumed.

@@ -62,3 +62,19 @@ def test_a_resume_drops_the_snapshots_its_checkpoint_does_not_record(tmp_path, t
     run.close()
     assert not stale.exists() and ckpt.snapshot_path(d, 20).exists()
     assert run.snapshot_due == {40} and set(run.snapshots) == {"20"}
+
+
+def test_a_resume_without_its_replay_buffer_is_refused_unless_asked_and_then_recorded(tmp_path, tiny):
+    from ste_bench.agents.pc_dqn import PCDQN
+
+    d = PCDQN().learn("env1", "tiny", tmp_path, seed=0, progress=False)
+    manifest = json.loads((d / ckpt.MANIFEST_NAME).read_text())
+    (d / ckpt.MANIFEST_NAME).write_text(json.dumps({**manifest, "status": "interrupted"}))
+    assert not (d / ckpt.BUFFER_NAME).exists()  # a finished run drops it; as if lost before the resume
+    before = (d / ckpt.MANIFEST_NAME).read_bytes()
+    with pytest.raises(ckpt.CheckpointError, match="--resume-empty-buffer"):
+        PCDQN().learn("env1", "tiny", tmp_path, seed=0, progress=False)
+    assert (d / ckpt.MANIFEST_NAME).read_bytes() == before  # the refusal changed nothing
+    PCDQN().learn("env1", "tiny", tmp_path, seed=0, progress=False, empty_buffer=True)
+    resumed = json.loads((d / ckpt.MANIFEST_NAME).read_text())
+    assert resumed["status"] == "complete" and resumed[ckpt.BUFFER_LOST_KEY] == [manifest["env_steps"]]

@@ -10,6 +10,7 @@ Layout of a training folder::
     replay_buffer.pkl   the replay buffer at the last checkpoint (for resuming; not committed)
     snapshots/model-<S>.zip   the model at S env steps (``profiles.snapshot_steps``): the points of
                         the validation curve; the manifest's "snapshots" maps each S to its sha256
+                        (and "buffer_lost_at" lists the env steps of a resume without the buffer)
 
 Writes are atomic (temporary file + rename), so an interruption leaves the previous checkpoint intact.
 """
@@ -29,6 +30,8 @@ SCHEMA = 1
 SNAPSHOT_DIR = "snapshots"
 #: The manifest's {env steps (text): sha256} of the snapshots taken up to its checkpoint.
 SNAPSHOTS_KEY = "snapshots"
+#: The manifest's list of env steps at which a resume went on without its replay buffer (absent: never).
+BUFFER_LOST_KEY = "buffer_lost_at"
 
 
 class CheckpointError(ValueError):

@@ -266,14 +266,17 @@ class SB3Planner(LearnedPlanner):
     def build_model(self, vec_env: VecEnv, profile: TrainingProfile, seed: int) -> BaseAlgorithm:
         """A fresh, untrained SB3 model of this agent's config on ``vec_env`` (CPU, ``seed``)."""
 
-    def learn(self, env_name: str, profile: str, out_dir: Path, seed: int = 0, progress: bool = True) -> Path:
+    def learn(self, env_name: str, profile: str, out_dir: Path, seed: int = 0, progress: bool = True,
+              empty_buffer: bool = False) -> Path:
         """Train on ``env_name`` (a preset name, alias or .toml path) under the named profile; returns
-        the training folder (resumes an interrupted one)."""
+        the training folder (resumes an interrupted one; ``empty_buffer``: one without its replay
+        buffer too, recorded in its manifest)."""
         from ...envs import load_env
         from .profiles import get_profile
         from .training import train
 
-        return train(self, load_env(env_name), get_profile(profile), seed, out_dir, progress=progress)
+        return train(self, load_env(env_name), get_profile(profile), seed, out_dir, progress=progress,
+                     empty_buffer=empty_buffer)
 
     # ---- evaluation ---------------------------------------------------------------------------
     def checkpoint_objects(self) -> dict[str, Any]:

@@ -35,6 +35,7 @@ from ...envs import EnvSpec
 from ...runner import records
 from .binding import binding_difference, training_binding, training_dir, training_env
 from .checkpoint import (
+    BUFFER_LOST_KEY,
     BUFFER_NAME,
     LOG_NAME,
     MANIFEST_NAME,
@@ -328,8 +329,12 @@ def _already_trained(directory: Path, manifest: dict | None) -> bool:
     return False
 
 
-def _resume(trainer: Trainer, directory: Path, manifest: dict, vec_env):
+def _resume(trainer: Trainer, directory: Path, manifest: dict, vec_env, empty_buffer: bool = False):
     """The model of the folder's last checkpoint with its replay buffer, on ``vec_env``.
+
+    A folder without its replay buffer (it is not committed) is refused unless ``empty_buffer``: the
+    continuation would learn from an empty buffer, a different training.  Allowed, the manifest's
+    ``buffer_lost_at`` lists the env steps where that happened, and every reader of the folder can say so.
 
     The model loads as for evaluation, running no code from model.zip (``model_file.load_model``).
     The replay buffer is a pickle (SB3's ``save_replay_buffer``): unpickling it can run code, so
@@ -338,7 +343,7 @@ def _resume(trainer: Trainer, directory: Path, manifest: dict, vec_env):
 
     Raises:
         CheckpointError: the log is not the folder's own, model.zip or replay_buffer.pkl cannot be
-            loaded (one line naming the file).
+            loaded, or the buffer is missing and ``empty_buffer`` is false (one line naming the file).
     """
     from .model_file import load_model
 
@@ -353,24 +358,31 @@ def _resume(trainer: Trainer, directory: Path, manifest: dict, vec_env):
     buffer = directory / BUFFER_NAME
     if buffer.is_symlink():
         raise CheckpointError(f"{buffer} is a symbolic link; a training reads only its own files: move it away "
-                              "to resume with an empty replay buffer")
+                              "and rerun with --resume-empty-buffer")
     if buffer.exists():
         try:
             model.load_replay_buffer(buffer)
         except Exception as err:  # pickle and SB3 raise many types for a damaged file
             text = (str(err).strip().splitlines() or [""])[0][:200]
-            raise CheckpointError(f"{buffer} cannot be read ({type(err).__name__}: {text}); delete it to resume "
-                                  "with an empty replay buffer, or delete the folder to retrain") from None
+            raise CheckpointError(f"{buffer} cannot be read ({type(err).__name__}: {text}); delete it and rerun "
+                                  "with --resume-empty-buffer, or delete the folder to retrain") from None
         print(f"warning: resumed with the replay buffer {buffer}, a pickle (SB3's format): unpickling can run "
               "code, so resume only a training folder you trust", file=sys.stderr)
+    elif not empty_buffer:
+        raise CheckpointError(f"{directory} has no {BUFFER_NAME} (it is not committed), so resuming would not "
+                              "continue the same training: rerun with --resume-empty-buffer to go on with an empty "
+                              "buffer (the manifest records it, under the key buffer_lost_at), or delete the folder "
+                              "to retrain from scratch")
     else:
-        print(f"warning: {directory} has no {BUFFER_NAME}; resuming with an empty replay buffer", file=sys.stderr)
+        manifest.setdefault(BUFFER_LOST_KEY, []).append(int(manifest.get("env_steps", 0)))
+        print(f"warning: {directory} has no {BUFFER_NAME}; resuming with an empty replay buffer at "
+              f"{manifest['env_steps']} env steps (recorded in the manifest)", file=sys.stderr)
     model._last_obs = None  # forces a reset: the interrupted episode is restarted
     return model
 
 
 def train(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int, out_root: str | Path,
-          progress: bool = True) -> Path:
+          progress: bool = True, empty_buffer: bool = False) -> Path:
     """Train (or resume) ``trainer`` on ``env`` under ``profile``; returns the training folder.
 
     ``trainer`` is a ``Trainer``: ``name``, ``variant``, ``config_dict()``,
@@ -418,7 +430,7 @@ def train(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int, o
                 # Bind the folder to this config now, so a different one is refused even before the first checkpoint.
                 provenance.write_json_atomic(directory / MANIFEST_NAME, manifest)
             else:
-                model = _resume(trainer, directory, manifest, vec_env)
+                model = _resume(trainer, directory, manifest, vec_env, empty_buffer)
                 manifest.pop("note", None)
                 manifest["resumes"] = int(manifest.get("resumes", 0)) + 1
                 manifest["git_commit_resume"] = provenance.git_commit()
