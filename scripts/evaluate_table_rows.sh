@@ -5,13 +5,15 @@
 #   floors       random_heading, head_to_estimate            -> results/<env>/<planner>/
 #   action set   infotaxis / entrotaxis with 8 and 16 headings -> results/<env>/<planner>__h8, __h16
 #   legacy grid  infotaxis / entrotaxis, the public code's reading grid -> results/<env>/<planner>__legacy_grid
+#   beyond       space_aware_infotaxis / dcee with 4 and 16 headings, and with 4 on real_a / real_b
+#                -> results/<env>/<planner>[__h16]/ (their robustness cells: paper_tables/specs/robustness.toml)
 #   source rules the checkpoints of mvg_rddpg park_env and agdc shi_env (trained under their public code's own
 #                rules; scored under the clip rule they trained with) -> results/<env>/<agent>__<variant>-<profile>[-seedN]
 #   stop rule    the main planners, the floors, the legacy grid, 8/16 headings and the CIG-RL checkpoints under
 #                the looser stop rule position std < 1 m     -> results/stop_1m/<env>/<planner>[__<label>]/
 #
 # Each block is a list of `ste-bench run` commands; rerunning resumes, and finished runs write nothing.
-# Usage: scripts/evaluate_table_rows.sh [floors|headings|legacy|source|stop|all]   (default all)
+# Usage: scripts/evaluate_table_rows.sh [floors|headings|legacy|beyond|source|stop|all]   (default all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-.venv/bin}
@@ -37,6 +39,15 @@ if [[ $WHAT == legacy || $WHAT == all ]]; then
     for planner in infotaxis entrotaxis; do
       run --agent "$planner" --env "$env" --config reading_grid=legacy --variant legacy_grid
     done
+  done
+fi
+if [[ $WHAT == beyond || $WHAT == all ]]; then
+  for planner in space_aware_infotaxis dcee; do
+    for env in $ENVS; do
+      run --agent "$planner" --env "$env"
+      run --agent "$planner" --env "$env" --config n_headings=16 --variant h16
+    done
+    for env in real_a real_b; do run --agent "$planner" --env "$env"; done
   done
 fi
 if [[ $WHAT == source || $WHAT == all ]]; then

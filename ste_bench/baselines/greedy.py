@@ -1,7 +1,8 @@
-"""The one-step greedy candidate rule shared by Infotaxis and Entrotaxis, and its config.
+"""The one-step greedy candidate rule shared by Infotaxis, Entrotaxis, space-aware infotaxis and DCEE,
+and its config.
 
-This is the one statement of the rule; ``infotaxis.py`` and ``entrotaxis.py`` only say how they score
-a candidate.  Per decision:
+This is the one statement of the rule; ``infotaxis.py``, ``entrotaxis.py``, ``space_aware_infotaxis.py``
+and ``dcee.py`` only say how they score a candidate.  Per decision:
 
     1. Candidates p_k = position + step_length (cos h_k, sin h_k), h_k = heading_offset + 2 pi k / n,
        k = 0..n-1, with n = ``n_headings`` (default 4, i.e. 0, 90, 180 and 270 deg for
@@ -13,7 +14,8 @@ a candidate.  Per decision:
        any planner.
     3. (the subclass) One reading grid for the decision, built from the feasible candidates'
        predictions (``belief.reading_grid.make_grid``), and one score per feasible candidate on it
-       (``GreedyCandidatePlanner.candidate_scores``): I(p_k) for Infotaxis, H(Z_k) for Entrotaxis.
+       (``GreedyCandidatePlanner.candidate_scores``): I(p_k) for Infotaxis, H(Z_k) for Entrotaxis, and
+       minus the expected cost after the next reading for space-aware infotaxis and DCEE.
        With ``reading_grid = "legacy"`` the score is instead the lab's public code's, on its 20 values
        around the current reading (``belief.reading_grid.make_legacy_grid``; the scores:
        ``belief.information``, "Legacy reading grid"), bits.

@@ -120,6 +120,31 @@ EXPLAINED_ROWS = {
                         "audit ranks `head_to_estimate` above Infotaxis under it, so the default weights the gain "
                         "by 10 (method card)",
 }
+#: Training-free planners beyond the paper (Table III's section of their own): registry key and name,
+#: each at the paper's 4 headings (its own folder) and at 16 (``__h16``), paired against Infotaxis at the
+#: same heading count.
+BEYOND = (("space_aware_infotaxis", "Space-aware infotaxis"), ("dcee", "DCEE"))
+BEYOND_TITLE = "training-free planners beyond the paper"
+BEYOND_HEADINGS = (4, 16)
+EXPLAINED_ROWS.update({
+    "space_aware_infotaxis": "space-aware infotaxis (Loisy & Eloy 2022): the candidate minimising the expected "
+                             "log2(D + 2^(H-1) - 1/2) after the next reading, D the mean distance to the source in "
+                             "moves, H the posterior particle weights' entropy in bits "
+                             "(`baselines/space_aware_infotaxis.py`)",
+    "dcee": "DCEE (Chen, Rhodes & Liu 2021): the candidate minimising the squared distance to the estimate plus the "
+            "expected posterior position variance after the next reading (`baselines/dcee.py`)",
+    **{f"{k}__h16": f"{name} scoring 16 candidate headings" for k, name in BEYOND},
+})
+
+
+def _beyond_leaf(key: str, n: int) -> str:
+    return key if n == 4 else f"{key}__h{n}"
+
+
+def _infotaxis_leaf(n: int) -> str:
+    return "infotaxis" if n == 4 else f"infotaxis__h{n}"
+
+
 FILES = ("table3", "table4", "table5", "table6", "stop_rule", "robustness")
 
 
@@ -437,9 +462,11 @@ class Builder:
                 former_shown.add(f"{key}__{variant}")
                 former.rows += self.group_rows(b, rule, f"{name} (`{key}__{variant}`)", groups, envs, metrics, {},
                                                tests)
-        sections += [floors, heads, grid, source] + ([former] if former.rows else [])
+        beyond, beyond_pairs = self._beyond_section(b, rule, envs, metrics, tests, x)
+        sections += [floors, heads, grid, source] + ([former] if former.rows else []) + ([beyond] if beyond.rows else [])
         fixed = {leaf for leaf, _ in FLOORS} | {f"{k}__h{n}" for k, _ in PAPER_PLANNERS[:2] for n in (8, 16)} \
-            | {f"{k}__legacy_grid" for k, _ in PAPER_PLANNERS[:2]}
+            | {f"{k}__legacy_grid" for k, _ in PAPER_PLANNERS[:2]} \
+            | {_beyond_leaf(k, n) for k, _ in BEYOND for n in BEYOND_HEADINGS}
         paper_keys = [k for k, _ in PAPER_PLANNERS]
         trained, other = Section(x + "other trained folders of the learned planners (not a main row)"), \
             Section(x + "other results folders")
@@ -478,8 +505,10 @@ class Builder:
             f"{MISSING} where the folder has not been measured on its current rows.",
             "Explanatory rows (docs/results.md, \"Explanatory rows\"), one line each:",
         ]
+        beyond_leaves = {_beyond_leaf(k, n) for k, _ in BEYOND for n in BEYOND_HEADINGS}
         notes += [f"`{leaf}`: {line}." for leaf, line in EXPLAINED_ROWS.items()
-                  if leaf not in FORMER_LEAVES or leaf in former_shown]
+                  if (leaf not in FORMER_LEAVES or leaf in former_shown)
+                  and (leaf not in beyond_leaves or beyond.rows)]
         notes += [f"{line} (read from its manifest)." for line in explained]
         old = sorted({f.rel for key, _ in PAPER_PLANNERS for env in envs for f in self.main_group(rule, env, key)
                       if f.pre_protocol})
@@ -491,8 +520,41 @@ class Builder:
         b.table = Table("table3", "Table III: comparison with existing methods (ours beside the paper's)",
                         "SR (%) and MTD (m) per environment; our value with its 95 % interval and count, the "
                         "paper's beside it.", self._groups(envs, metrics, True), sections, notes,
-                        self._paired_md(tests))
+                        self._paired_md(tests) + beyond_pairs)
         return b
+
+    def _beyond_section(self, b: _Built, rule: str, envs: tuple[str, ...], metrics: tuple[_Metric, ...],
+                        tests: list, prefix: str) -> tuple[Section, str]:
+        """The section of ``BEYOND`` (only where such folders exist) and the Markdown of its paired
+        comparisons against Infotaxis at the same heading count (SR: paired bootstrap and exact McNemar;
+        MTD over the scenarios both solved: paired bootstrap)."""
+        sec = Section(prefix + BEYOND_TITLE)
+        lines = []
+        for key, name in BEYOND:
+            for n in BEYOND_HEADINGS:
+                leaf = _beyond_leaf(key, n)
+                if not any(self.cat.get(rule, env, leaf) is not None for env in envs):
+                    continue
+                sec.rows += self.single_rows(b, rule, f"{name}, {n} headings (`{leaf}`)", leaf, envs, metrics, True,
+                                             tests, expect={"n_headings": n})
+                for env in envs:
+                    f, ref = self.cat.get(rule, env, leaf), self.cat.get(rule, env, _infotaxis_leaf(n))
+                    if f is None or ref is None:
+                        continue
+                    b.used[ref.rel] = ref
+                    c = self.stats.paired(f, ref)
+                    lines.append(f"| `{f.rel}` | `{ref.rel}` | {c.n_shared} | {_pp(c.sr_diff)} | {c.a_only} / "
+                                 f"{c.b_only} | {c.mcnemar_p:.2g} | {_metres(c.mtd_diff)} |")
+        if not lines:
+            return sec, ""
+        head = ["## Training-free planners beyond the paper, paired against Infotaxis at the same heading count\n",
+                "SR difference with its 95 % paired bootstrap interval and the exact McNemar p on the shared "
+                "frozen scenarios; MTD difference over the scenarios both solved (95 % paired bootstrap; negative: "
+                "the row's path is shorter).\n",
+                "| row folder | Infotaxis folder | n shared | SR row - Infotaxis, pp [95 %] | row only / Infotaxis only "
+                "| exact McNemar p | MTD row - Infotaxis, m [95 %] |",
+                "|---|---|---|---|---|---|---|"]
+        return sec, "\n" + "\n".join(head + lines) + "\n"
 
     def _what_folder_is(self, rule: str, envs: tuple[str, ...], leaf: str, fs: list) -> str:
         """One line on an explanatory folder, from its manifest: a learned folder's training variant,
@@ -730,6 +792,16 @@ class Builder:
 
 
 # ----------------------------------------------------------------------------- provenance and files
+
+def _pp(d) -> str:
+    """A difference of shares as percentage points with its interval."""
+    return "n/a" if math.isnan(d.value) else f"{100 * d.value:+.1f} [{100 * d.lo:+.1f}, {100 * d.hi:+.1f}]"
+
+
+def _metres(d) -> str:
+    """A difference in metres with its interval."""
+    return "n/a" if math.isnan(d.value) else f"{d.value:+.1f} [{d.lo:+.1f}, {d.hi:+.1f}]"
+
 
 def _what_variant_is(variant: str | None) -> str:
     """What a training variant is when its name does not say it (the CIG-RL study's supervised arms):
