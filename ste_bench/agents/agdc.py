@@ -205,6 +205,7 @@ class AGDC(DQNPlanner):
     VARIANTS = {
         "default": {},
         "no_cessation": {"zeta": 0.0},
+        "info_obs": {"info_obs": True},  # not Shi's state: each heading's expected information added
         "cig_reward": {"shi_reward": False, "reward": {"information": True}},
         # Shi's env's boundary rule (STE_Env_discrete/PlumeModelEnv.py): the position clipped at the edge,
         # the move counting, no border penalty (Shi's -1 per step is all a clipped move pays), and no
@@ -224,7 +225,7 @@ class AGDC(DQNPlanner):
         from .common.env import STEEnv
 
         cfg = self.cfg
-        env = STEEnv(env_spec, self.make_encoder(), self.reward_config(), seed, actions=self.actions(),
+        env = STEEnv(env_spec, self.state_encoder(), self.reward_config(), seed, actions=self.actions(),
                      cessation=self.detector())
         return shi_reward(env, cfg.step_reward, cfg.goal_reward) if cfg.shi_reward else env
 

@@ -269,7 +269,8 @@ class AIDRL(DQNPlanner):
 
     name = "aid_rl"
     config_class = AIDRLConfig
-    VARIANTS = {"default": {}, "uniform_explore": {"explore": "uniform"}, "no_drive": {"drive": 0.0}}
+    VARIANTS = {"default": {}, "uniform_explore": {"explore": "uniform"}, "no_drive": {"drive": 0.0},
+                "info_obs": {"info_obs": True}}  # info_obs: not the paper's state (method card)
     PARAMETRIC_VARIANTS = {"drive": ("drive",), "headings": ("n_headings",),
                            "mi_x<x>": ("reward", "information_weight")}
     model_path = "ste_bench.agents.aid_rl:EntrotaxisDQN"

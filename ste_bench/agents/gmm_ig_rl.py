@@ -170,6 +170,7 @@ class GMMIGRL(DQNPlanner):
         "variance_adaptive": {"reward": {"variance_adaptive": True}},
         "info_only": {"reward": {"distance": False}},
         "gmm_xy": {"gmm_dims": "xy"},
+        "info_obs": {"info_obs": True},  # not the paper's state: each heading's expected information added
     }
     PARAMETRIC_VARIANTS = {
         "headings": ("n_headings",),

@@ -148,7 +148,8 @@ class PCDQN(DQNPlanner):
 
     name = "pc_dqn"
     config_class = PCDQNConfig
-    VARIANTS = {"default": {}, "info_only": {"reward": {"distance": False}}}
+    VARIANTS = {"default": {}, "info_only": {"reward": {"distance": False}},
+                "info_obs": {"info_obs": True}}  # info_obs: not the paper's state (method card)
     PARAMETRIC_VARIANTS = {
         "headings": ("n_headings",),
         "eps": ("dbscan_eps",),

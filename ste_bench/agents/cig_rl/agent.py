@@ -177,6 +177,8 @@ class CIGRLConfig:
         behaviour_cloning: the imitation arm's DAgger control: the same Infotaxis labels on the
             learner's own states, the actor trained on them alone, no critic (``sac.BehaviourCloningSAC``);
             needs ``imitation_weight`` > 0.
+        info_obs: add each of 8 evenly spaced headings' expected information to the belief part of
+            the state (``common/information_state.py``; the ``info_obs`` variant).
         env_rules: the training env's episode rules where they differ from the env preset's
             (``common/env_rules.py``): by default the "clip" boundary rule, which the checkpoint is
             also scored under (the protocol's one rule, docs/design.md section 4; Eq. 19's -5 is paid on
@@ -203,10 +205,12 @@ class CIGRLConfig:
     env_rules: EnvRules = field(default_factory=lambda: EnvRules(boundary="clip"))
     ent_coef_max: float = 0.0
     behaviour_cloning: bool = False
+    info_obs: bool = False
 
     #: Fields added after checkpoints were committed: left out of manifests at their default.
     RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("gmm_features", "target_entropy", "ent_coef_init",
-                                                    "imitation_weight", "ent_coef_max", "behaviour_cloning")
+                                                    "imitation_weight", "ent_coef_max", "behaviour_cloning",
+                                                    "info_obs")
     #: What a manifest from before issue 22's protocol meant by the absent keys (``common/configs.py``).
     LEGACY_WHEN_ABSENT: ClassVar[dict[str, Any]] = {"env_rules": EnvRules}
 
@@ -270,6 +274,7 @@ class CIGRL(SB3Planner):
         "log_std": {"gmm_features": {"log_std": True}},
         "relative": {"gmm_features": {"relative": True}},
         "prev_move": {"gmm_features": {"prev_move": True}},
+        "info_obs": {"info_obs": True},  # not the paper's state: each heading's expected information added
         "curiosity_fixed": {"curiosity": {"inverse_target": "cos_sin", "stop_gradient_target": True,
                                           "normalise_reward": True}},
         # ... and each of the three alone.

@@ -84,6 +84,8 @@ class DQNSettings:
             test and success radius of training too.
         mask_infeasible: choose only among the headings whose move stays inside the area, exploring and
             greedy, in training and evaluation (``masking.py``); True by default.
+        info_obs: add each heading's expected information to the state (``information_state.py``; the
+            ``info_obs`` variant); False by default, the method's own state.
 
     ``LEGACY_WHEN_ABSENT``: a manifest written before issue 22's protocol has none of the last three
     keys and rebuilds the config it was trained with (fraction-based epsilon, the suite's boundary rule,
@@ -103,7 +105,10 @@ class DQNSettings:
     env_rules: EnvRules = field(default_factory=lambda: EnvRules(boundary="clip"))
     exploration_steps: int = 50_000
     mask_infeasible: bool = True
+    info_obs: bool = False
 
+    #: Fields added after checkpoints were committed: left out of manifests at their default.
+    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("info_obs",)
     #: What a manifest from before issue 22's protocol meant by the absent keys (``configs.py``).
     LEGACY_WHEN_ABSENT: ClassVar[dict[str, Any]] = {"env_rules": EnvRules, "exploration_steps": 0,
                                                     "mask_infeasible": False}
@@ -172,6 +177,12 @@ class DQNPlanner(SB3Planner):
 
     def actions(self) -> DiscreteHeadings:
         return DiscreteHeadings(self.cfg.n_headings)
+
+    def information_headings(self) -> np.ndarray:
+        """The information state's candidates: the agent's own ``n_headings`` headings."""
+        from .information_state import evenly_spaced_headings
+
+        return evenly_spaced_headings(self.cfg.n_headings)
 
     def action_mask(self, obs: Observation) -> np.ndarray | None:
         """The feasible headings at ``obs.position`` when the config masks them (``masking.py``)."""

@@ -51,7 +51,9 @@ What the base does, once for every agent:
   read-only policy (the runner deep-copies a planner for its warm-up).
 
 Hooks an agent may override: ``make_encoder`` (default: ``make_encoder(cfg.encoder)``, with
-``cfg.gmm_components`` / ``cfg.gmm_iters`` / ``cfg.gmm_features`` for ``gmm``), ``actions``,
+``cfg.gmm_components`` / ``cfg.gmm_iters`` / ``cfg.gmm_features`` for ``gmm``; the observation is
+``state_encoder``'s: that encoder, with each heading's expected information added when the config's
+``info_obs`` is set, ``information_state.py``), ``information_headings``, ``actions``,
 ``reward_config`` (default: ``cfg.reward``), ``make_env``, ``policy_action`` (e.g. a recurrent policy
 carrying its hidden state across steps; reset it in ``reset``) and ``heading_of``.
 """
@@ -230,6 +232,24 @@ class SB3Planner(LearnedPlanner):
                     kwargs[arg] = getattr(cfg, field)
         return encoders.make_encoder(cfg.encoder, **kwargs)
 
+    def state_encoder(self) -> encoders.BeliefEncoder:
+        """The encoder of the policy's observation, in training and evaluation: ``make_encoder``'s,
+        wrapped in the information state (``information_state.InformationState`` over
+        ``information_headings``) when the config's ``info_obs`` is set."""
+        encoder = self.make_encoder()
+        if getattr(self.cfg, "info_obs", False):
+            from .information_state import InformationState
+
+            encoder = InformationState(encoder, self.information_headings())
+        return encoder
+
+    def information_headings(self) -> np.ndarray:
+        """(K,) the candidate headings (rad) of the information state: 8 evenly spaced for a
+        continuous-heading agent (a discrete one overrides this with its own headings)."""
+        from .information_state import evenly_spaced_headings
+
+        return evenly_spaced_headings(8)
+
     def actions(self) -> HeadingActions:
         """The action set (policy output -> heading); default: one value a in [-1, 1], heading a * pi."""
         return ContinuousHeading()
@@ -255,7 +275,7 @@ class SB3Planner(LearnedPlanner):
     def make_env(self, env_spec: EnvSpec, seed: int) -> STEEnv:
         from .env import STEEnv
 
-        return STEEnv(env_spec, self.make_encoder(), self.reward_config(), seed, actions=self.actions())
+        return STEEnv(env_spec, self.state_encoder(), self.reward_config(), seed, actions=self.actions())
 
     @property
     def model_class(self) -> type[BaseAlgorithm]:
@@ -309,7 +329,7 @@ class SB3Planner(LearnedPlanner):
         """The training env's observation space: the encoder's values in [0, 1] (``env.observation_space``)."""
         from .env import observation_space
 
-        return observation_space(self.make_encoder().dim)
+        return observation_space(self.state_encoder().dim)
 
     def _load_checkpoint(self, checkpoint: str | Path) -> None:
         from .model_file import load_model
@@ -358,7 +378,7 @@ class SB3Planner(LearnedPlanner):
         super().reset(task, rng)
         if self.policy is None:
             raise CheckpointError(f"{self.name} needs a trained model: pass --checkpoint PATH (see `ste-bench train`)")
-        self.encoder = self.make_encoder()
+        self.encoder = self.state_encoder()
         self.encoder.reset(task)
         self._last_heading = None
         if self.action == "stochastic":  # draws from rng only then: the default leaves it untouched

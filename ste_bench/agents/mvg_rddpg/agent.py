@@ -181,6 +181,8 @@ class MVGRDDPGConfig:
         env_rules: the training env's episode rules where they differ from the env preset's
             (``common/env_rules.py``): by default the "clip" boundary rule, which the checkpoint is
             also scored under (the protocol's one rule); the ``park_env`` variant sets Park's.
+        info_obs: add each of 8 evenly spaced headings' expected information to the state
+            (``common/information_state.py``; the ``info_obs`` variant).
 
     ``LEGACY_WHEN_ABSENT``: a manifest written before issue 22's protocol (no ``env_rules``, no
     ``exploration_steps``) rebuilds the config it was trained with (``common/configs.py``).
@@ -210,7 +212,10 @@ class MVGRDDPGConfig:
     env_rules: EnvRules = field(default_factory=lambda: EnvRules(boundary="clip"))
     exploration_steps: int = 50_000
     exploration_final_std: float = 0.1
+    info_obs: bool = False
 
+    #: Fields added after checkpoints were committed: left out of manifests at their default.
+    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("info_obs",)
     #: What a manifest from before issue 22's protocol meant by the absent keys (``common/configs.py``).
     LEGACY_WHEN_ABSENT: ClassVar[dict[str, Any]] = {"env_rules": EnvRules, "exploration_steps": 0,
                                                     "exploration_final_std": 0.0}
@@ -419,7 +424,8 @@ class MVGRDDPG(SB3Planner):
 
     name = "mvg_rddpg"
     config_class = MVGRDDPGConfig
-    VARIANTS = {"default": {}, "wo_gru": {"recurrent": False}, "park_env": PARK_ENV}
+    VARIANTS = {"default": {}, "wo_gru": {"recurrent": False}, "park_env": PARK_ENV,
+                "info_obs": {"info_obs": True}}  # info_obs: not Park's state (method card)
     PARAMETRIC_VARIANTS = {"seq": ("seq_len",)}
     model_path = "ste_bench.agents.mvg_rddpg.recurrent:RecurrentDDPG"
     cfg: MVGRDDPGConfig
@@ -429,7 +435,7 @@ class MVGRDDPG(SB3Planner):
         return MVGEncoder(cfg.gmm_components, cfg.gmm_iters, cfg.conc_max, cfg.wind_speed_max)
 
     def make_env(self, env_spec: EnvSpec, seed: int):
-        return _make_env_class()(env_spec, self.make_encoder(), self.cfg.reward, seed, actions=self.actions())
+        return _make_env_class()(env_spec, self.state_encoder(), self.cfg.reward, seed, actions=self.actions())
 
     def build_model(self, vec_env, profile, seed: int):
         cfg = self.cfg
