@@ -400,7 +400,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--agent", required=True, help="a learned planner, e.g. cig_rl")
     t.add_argument("--env", required=True, help="env1, env2 (or 1, 2), real_a, real_b, or a .toml path")
     t.add_argument("--profile", default="short",
-                   help="smoke (seconds), screen (the first 50k steps of short), short (150k env steps), long (1M) or paper")
+                   help="smoke (seconds), screen (the first 50k steps of short), short (150k env steps), long (1M) "
+                        "or paper")
     t.add_argument("--variant", default="default", help="ablation / sensitivity variant (e.g. wo_curiosity, eta_2.5)")
     t.add_argument("--seed", type=int, default=0, help="training seed: scenario stream and network init (default 0)")
     t.add_argument("--out", default="results", help="results root (default: ./results); folder OUT/train/...")

@@ -52,7 +52,6 @@ from ._posterior_kernels import (
 from .information import _as_arrays, _as_candidates, _as_weights, predicted_concentrations
 from .reading_grid import ReadingGrid, make_grid
 
-
 #: At most this many position cells (an accumulator of this many doubles per decision: 32 MB).
 MAX_POSITION_CELLS = 4_000_000
 

@@ -463,7 +463,8 @@ class Builder:
                 former.rows += self.group_rows(b, rule, f"{name} (`{key}__{variant}`)", groups, envs, metrics, {},
                                                tests)
         beyond, beyond_pairs = self._beyond_section(b, rule, envs, metrics, tests, x)
-        sections += [floors, heads, grid, source] + ([former] if former.rows else []) + ([beyond] if beyond.rows else [])
+        sections += [floors, heads, grid, source] + ([former] if former.rows else [])
+        sections += [beyond] if beyond.rows else []
         fixed = {leaf for leaf, _ in FLOORS} | {f"{k}__h{n}" for k, _ in PAPER_PLANNERS[:2] for n in (8, 16)} \
             | {f"{k}__legacy_grid" for k, _ in PAPER_PLANNERS[:2]} \
             | {_beyond_leaf(k, n) for k, _ in BEYOND for n in BEYOND_HEADINGS}
@@ -551,8 +552,8 @@ class Builder:
                 "SR difference with its 95 % paired bootstrap interval and the exact McNemar p on the shared "
                 "frozen scenarios; MTD difference over the scenarios both solved (95 % paired bootstrap; negative: "
                 "the row's path is shorter).\n",
-                "| row folder | Infotaxis folder | n shared | SR row - Infotaxis, pp [95 %] | row only / Infotaxis only "
-                "| exact McNemar p | MTD row - Infotaxis, m [95 %] |",
+                "| row folder | Infotaxis folder | n shared | SR row - Infotaxis, pp [95 %] "
+                "| row only / Infotaxis only | exact McNemar p | MTD row - Infotaxis, m [95 %] |",
                 "|---|---|---|---|---|---|---|"]
         return sec, "\n" + "\n".join(head + lines) + "\n"
 
