@@ -18,7 +18,8 @@ from ste_bench.agents.pc_dqn import PCDQN
 
 # Every DQN setting is recorded: the protocol fields of issue 22 (env_rules, exploration_steps,
 # mask_infeasible) too, so a manifest without them is one from before (DQNSettings.LEGACY_WHEN_ABSENT).
-DQN_KEYS = [f.name for f in dataclasses.fields(DQNSettings)]
+# info_obs is recorded only when set (DQNSettings.RECORDED_WHEN_SET): the default folders keep their keys.
+DQN_KEYS = [f.name for f in dataclasses.fields(DQNSettings) if f.name != "info_obs"]
 # The manifest keys of each default config, in order: new training folders are bound to them.
 MANIFEST_KEYS = {
     PCDQN: [*DQN_KEYS, "encoder", "dbscan_clusters", "dbscan_eps", "dbscan_min_samples", "reward"],

@@ -132,7 +132,7 @@ def test_another_agents_checkpoint_and_bad_variants_are_refused_in_one_line(trai
                             ("min_samples_nan", "dbscan_min_samples=nan")]:
         with pytest.raises(ValueError, match=needle) as info:
             PCDQN(variant=variant)
-        assert "\n" not in str(info.value) and "choose one of default, info_only" in str(info.value)
+        assert "\n" not in str(info.value) and "choose one of default, info_only, info_obs" in str(info.value)
 
 
 def test_variants_are_data():
