@@ -151,6 +151,26 @@ def _cmd_train(args) -> int:
     return 0
 
 
+def _cmd_curve(args) -> int:
+    from .agents.common.validation_curve import score_curve
+
+    if args.episodes < 1:
+        raise ValueError(f"--episodes {args.episodes} must be >= 1")
+    if args.workers < 1:
+        raise ValueError(f"--workers {args.workers} must be >= 1 (number of worker processes)")
+    if args.seed < 0:
+        raise ValueError(f"--seed {args.seed} must be >= 0")
+    for directory in args.dirs:
+        curve = score_curve(directory, args.episodes, args.seed, args.workers, progress=not args.no_progress,
+                            backend=args.backend)
+        print(f"{directory}: validation curve on {args.episodes} scenarios of the eval branch, seed {args.seed}")
+        for r in curve.itertuples():
+            mark = (" final" if r.final else "") + (" <- best on validation" if r.best else "")
+            print(f"  {r.env_steps:>9,d} env steps  SR {100 * r.sr:5.1f} % [{100 * r.sr_lo:.1f}, "
+                  f"{100 * r.sr_hi:.1f}]  MTD {r.mtd_m:6.1f} m{mark}")
+    return 0
+
+
 def _cmd_list(args) -> int:
     from .registry import planner_class, registered
 
@@ -395,6 +415,16 @@ def build_parser() -> argparse.ArgumentParser:
                         "the training env)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)
+
+    c = sub.add_parser("curve", help="score a training's snapshots and final model on validation scenarios "
+                                     "(its validation curve, DIR/curve.csv; resumes)")
+    c.add_argument("dirs", nargs="+", metavar="DIR", help="training folders (results/train/<env>/<agent>/...)")
+    c.add_argument("--episodes", type=int, default=100, help="validation scenarios per point (default 100)")
+    c.add_argument("--seed", type=int, default=7, help="the eval branch's draw (default 7; never the frozen set)")
+    c.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    c.add_argument("--backend", choices=["local", "ray"], default="local", help="as for `run`")
+    c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.set_defaults(func=_cmd_curve)
 
     t = sub.add_parser("train", help="train a learned planner under a named budget profile (resumes)")
     t.add_argument("--agent", required=True, help="a learned planner, e.g. cig_rl")

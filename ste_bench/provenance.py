@@ -95,10 +95,19 @@ def write_json_atomic(path: str | Path, data: dict) -> None:
     Raises:
         OSError: the folder is read-only, the disk is full, ...; the temp file is removed first.
     """
+    write_text_atomic(path, json.dumps(data, indent=2, sort_keys=False, default=str) + "\n")
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` atomically (temp file + rename): the old file stays whole until the new one is.
+
+    Raises:
+        OSError: the folder is read-only, the disk is full, ...; the temp file is removed first.
+    """
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     try:
-        tmp.write_text(json.dumps(data, indent=2, sort_keys=False, default=str) + "\n")
+        tmp.write_text(text)
         os.replace(tmp, path)
     except OSError as err:
         try:

@@ -94,7 +94,8 @@ def test_bad_variants_are_refused_in_one_line_and_train_makes_no_folder(tmp_path
                             ("headings_1", "n_headings=1"), ("zeta_abc", "needs a number")]:
         with pytest.raises(ValueError, match=needle) as info:
             AGDC(variant=variant)
-        assert "\n" not in str(info.value) and "choose one of default, no_cessation, info_obs, cig_reward" in str(info.value)
+        assert "\n" not in str(info.value)
+        assert "choose one of default, no_cessation, info_obs, cig_reward" in str(info.value)
     assert main(["train", "--agent", "agdc", "--env", "1", "--profile", "smoke", "--variant", "wide",
                  "--out", str(tmp_path), "--no-progress"]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1 and list(tmp_path.iterdir()) == []

@@ -154,7 +154,8 @@ def test_refusals_are_one_line_and_touch_nothing(trained, tmp_path):
                             ("seq_abc", "needs a number"), ("wo_gru+seq_4", "needs the GRU")]:
         with pytest.raises(ValueError, match=needle) as info:
             MVGRDDPG(variant=variant)
-        assert "\n" not in str(info.value) and "choose one of default, wo_gru, park_env, info_obs, seq_<x>" in str(info.value)
+        assert "\n" not in str(info.value)
+        assert "choose one of default, wo_gru, park_env, info_obs, seq_<x>" in str(info.value)
     assert MVGRDDPG.variant_config("wo_gru+seq_1").recurrent is False
     assert MVGRDDPG.variant_config("seq_8").seq_len == 8
     with pytest.raises(ckpt.CheckpointError, match="mvg_rddpg") as info:

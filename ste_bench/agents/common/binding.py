@@ -19,7 +19,15 @@ from typing import TYPE_CHECKING
 
 from ... import provenance
 from ...runner import records
-from .checkpoint import CheckpointError, read_manifest, resolve_checkpoint, results_label
+from .checkpoint import (
+    SNAPSHOTS_KEY,
+    CheckpointError,
+    read_manifest,
+    resolve_checkpoint,
+    results_label,
+    snapshot_path,
+    snapshot_steps_of,
+)
 from .env_rules import trained_boundary
 
 if TYPE_CHECKING:
@@ -71,16 +79,23 @@ class CheckpointBinding:
         directory: the training folder (absolute).
         manifest: its training manifest.
         label: the results label (``checkpoint.results_label``: profile, variant, seed; ``trained_<env>``
-            when scored on another env).
+            when scored on another env; ``-step<S>`` for a snapshot).
+        snapshot: S when the model is the folder's snapshot at S env steps (``snapshots/model-<S>.zip``).
     """
 
     directory: Path
     manifest: dict
     label: str
+    snapshot: int | None = None
+
+    @property
+    def model_path(self) -> Path:
+        """The model this binding loads: the folder (its final model.zip) or the snapshot file."""
+        return self.directory if self.snapshot is None else snapshot_path(self.directory, self.snapshot)
 
     def planner_config(self, config: dict) -> dict:
-        """``config`` (evaluation options) with ``checkpoint`` set to this folder."""
-        return {**config, "checkpoint": str(self.directory)}
+        """``config`` (evaluation options) with ``checkpoint`` set to this folder (or its snapshot)."""
+        return {**config, "checkpoint": str(self.model_path)}
 
     def variant(self, eval_label: str | None = None) -> str:
         """The results folder's variant: the label, then ``-<eval_label>`` when one is given (an
@@ -125,7 +140,13 @@ def bind_checkpoint(checkpoint: str | Path, env_name: str, allow_other_env: bool
     if manifest is None:
         raise CheckpointError(f"{directory} has no manifest.json; it was not written by `ste-bench train`")
     label = results_label(manifest, env_name, allow_other_env=allow_other_env)  # refuses another env's
-    return CheckpointBinding(directory.resolve(), manifest, label)
+    snapshot = snapshot_steps_of(checkpoint)
+    if snapshot is not None:
+        if str(snapshot) not in (manifest.get(SNAPSHOTS_KEY) or {}):
+            raise CheckpointError(f"{checkpoint} is not a snapshot the manifest of {directory} records; point at "
+                                  "one it records (its \"snapshots\"), or at the folder for its final model")
+        label = f"{label}-step{snapshot}"
+    return CheckpointBinding(directory.resolve(), manifest, label, snapshot)
 
 
 __all__ = ["CheckpointBinding", "bind_checkpoint", "training_binding", "training_dir", "training_env"]

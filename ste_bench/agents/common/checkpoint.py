@@ -18,6 +18,7 @@ Writes are atomic (temporary file + rename), so an interruption leaves the previ
 from __future__ import annotations
 
 import hashlib
+import re
 from pathlib import Path
 
 from ...provenance import read_json_file
@@ -46,6 +47,9 @@ def sha256_file(path: Path) -> str:
     return h.hexdigest()
 
 
+_SNAPSHOT_NAME = re.compile(r"model-([0-9]+)\.zip")
+
+
 def snapshot_path(directory: Path, env_steps: int) -> Path:
     """The file of a training folder's snapshot at ``env_steps``."""
     return Path(directory) / SNAPSHOT_DIR / f"model-{int(env_steps)}.zip"
@@ -60,9 +64,18 @@ def read_manifest(directory: Path) -> dict | None:
     return data
 
 
-def resolve_checkpoint(path: str | Path) -> Path:
-    """The training folder of ``path`` (the folder itself or its model.zip)."""
+def snapshot_steps_of(path: str | Path) -> int | None:
+    """S of a snapshot file ``<folder>/snapshots/model-<S>.zip``; None for any other path."""
     p = Path(path)
+    match = _SNAPSHOT_NAME.fullmatch(p.name)
+    return int(match.group(1)) if match and p.parent.name == SNAPSHOT_DIR else None
+
+
+def resolve_checkpoint(path: str | Path) -> Path:
+    """The training folder of ``path`` (the folder itself, its model.zip or one of its snapshots)."""
+    p = Path(path)
+    if p.is_file() and snapshot_steps_of(p) is not None:
+        return resolve_checkpoint(p.parent.parent)
     if p.is_file() and p.name == MODEL_NAME:
         p = p.parent
     if not p.exists():
@@ -72,21 +85,30 @@ def resolve_checkpoint(path: str | Path) -> Path:
     return p
 
 
-def verified_manifest(directory: Path, agent_name: str, model_bytes: bytes | None = None) -> dict:
+def verified_manifest(directory: Path, agent_name: str, model_bytes: bytes | None = None,
+                      snapshot: int | None = None) -> dict:
     """The manifest of a checkpoint folder after checking that it exists, belongs to ``agent_name``
-    and that model.zip is the file the manifest recorded (sha256; of ``model_bytes`` when given, the
-    bytes the caller then loads, so the file cannot change between the check and the load)."""
+    and that model.zip (``snapshot`` S: ``snapshots/model-<S>.zip``) is the file the manifest recorded
+    (sha256; of ``model_bytes`` when given, the bytes the caller then loads, so the file cannot change
+    between the check and the load)."""
     manifest = read_manifest(directory)
     if manifest is None:
         raise CheckpointError(f"{directory} has no {MANIFEST_NAME}; it was not written by `ste-bench train`")
     if manifest.get("agent") != agent_name:
         raise CheckpointError(f"checkpoint {directory} was trained for agent {manifest.get('agent')!r}, "
                               f"not {agent_name!r}; use --agent {manifest.get('agent')}")
-    recorded = manifest.get("model_sha256")
-    actual = (hashlib.sha256(model_bytes).hexdigest() if model_bytes is not None
-              else sha256_file(Path(directory) / MODEL_NAME))
+    if snapshot is None:
+        model, recorded = Path(directory) / MODEL_NAME, manifest.get("model_sha256")
+    else:
+        model = snapshot_path(Path(directory), snapshot)
+        recorded = (manifest.get(SNAPSHOTS_KEY) or {}).get(str(snapshot))
+        if recorded is None:
+            raise CheckpointError(f"{model} is not a snapshot its manifest records (it records "
+                                  f"{', '.join(sorted(manifest.get(SNAPSHOTS_KEY) or {}, key=int)) or 'none'}); "
+                                  "point at one of those, or at the folder for its final model")
+    actual = hashlib.sha256(model_bytes).hexdigest() if model_bytes is not None else sha256_file(model)
     if recorded != actual:
-        raise CheckpointError(f"{directory}/{MODEL_NAME} does not match its manifest (sha256 {actual[:12]} != "
+        raise CheckpointError(f"{model} does not match its manifest (sha256 {actual[:12]} != "
                               f"{str(recorded)[:12]}): the file is corrupt or was replaced; restore or retrain it")
     return manifest
 

@@ -70,7 +70,17 @@ import numpy as np
 from ...planner import LearnedPlanner, Observation, Task
 from . import encoders
 from .actions import ContinuousHeading, HeadingActions, circular_mean_heading_action, nearest_feasible_heading
-from .checkpoint import LOG_NAME, MANIFEST_NAME, MODEL_NAME, CheckpointError, resolve_checkpoint, verified_manifest
+from .checkpoint import (
+    LOG_NAME,
+    MANIFEST_NAME,
+    MODEL_NAME,
+    SNAPSHOTS_KEY,
+    CheckpointError,
+    resolve_checkpoint,
+    snapshot_path,
+    snapshot_steps_of,
+    verified_manifest,
+)
 from .configs import apply_overrides, check_config, config_from_dict, config_to_dict, merge_overrides, parse_number
 from .rewards import RewardConfig
 
@@ -137,6 +147,7 @@ class SB3Planner(LearnedPlanner):
         self.variant = variant
         self.cfg = self.variant_config(variant)
         self.checkpoint: str | None = None
+        self.snapshot: int | None = None  # S when the model is the folder's snapshot at S env steps
         self.manifest: dict | None = None
         self.policy: BasePolicy | None = None
         self._sampler = None  # the episode's torch.Generator (action="stochastic"; made in reset)
@@ -335,8 +346,10 @@ class SB3Planner(LearnedPlanner):
         from .model_file import load_model
 
         directory = resolve_checkpoint(checkpoint)
-        model_bytes = (directory / MODEL_NAME).read_bytes()
-        manifest = verified_manifest(directory, self.name, model_bytes)
+        snapshot = snapshot_steps_of(checkpoint)  # a snapshot file: the model at S env steps
+        model_file = directory / MODEL_NAME if snapshot is None else snapshot_path(directory, snapshot)
+        model_bytes = model_file.read_bytes()
+        manifest = verified_manifest(directory, self.name, model_bytes, snapshot)
         try:
             cfg = config_from_dict(self.config_class, manifest["agent_config"])
             check_config(cfg)
@@ -346,13 +359,15 @@ class SB3Planner(LearnedPlanner):
                                   "written by an incompatible ste-bench version: retrain it") from None
         self.cfg, self.variant = cfg, variant
         # No code from the file runs: every pickled entry comes from checkpoint_objects (model_file).
-        model = load_model(self.model_class, model_bytes, directory / MODEL_NAME, self.checkpoint_objects(), manifest)
+        at = manifest if snapshot is None else {**manifest, "env_steps": snapshot}  # a snapshot's own step count
+        model = load_model(self.model_class, model_bytes, model_file, self.checkpoint_objects(), at)
         # Parallelism is across episodes (one process per core), never inside one forward pass.
         import torch
 
         torch.set_num_threads(1)
         self.manifest = manifest
         self.checkpoint = str(directory)
+        self.snapshot = snapshot
         self.policy = model.policy
         self.policy.set_training_mode(False)
         gaussian = hasattr(getattr(self.policy, "actor", None), "get_action_dist_params")
@@ -369,6 +384,9 @@ class SB3Planner(LearnedPlanner):
             m = self.manifest
             out["checkpoint"] = {"model_sha256": m["model_sha256"], "profile": m["profile"]["name"],
                                  "seed": m["seed"], "env": m["env"]["name"], "env_steps": m["env_steps"]}
+            if self.snapshot is not None:  # the model at S env steps (``snapshots/model-<S>.zip``)
+                out["checkpoint"].update(model_sha256=m[SNAPSHOTS_KEY][str(self.snapshot)],
+                                         env_steps=self.snapshot, snapshot=True)
         for name, default in self.EVAL_DEFAULTS.items():
             if getattr(self, name) != default:
                 out[name] = getattr(self, name)
@@ -469,6 +487,9 @@ class SB3Planner(LearnedPlanner):
 
         if self.checkpoint is None:
             raise CheckpointError(f"nothing to save: this {self.name} planner holds no trained model")
+        if self.snapshot is not None:
+            raise CheckpointError(f"this {self.name} planner holds the snapshot at {self.snapshot} env steps of "
+                                  f"{self.checkpoint}; copy that training folder instead")
         dest = Path(path)
         dest.mkdir(parents=True, exist_ok=True)
         for name in (MODEL_NAME, MANIFEST_NAME, LOG_NAME):
