@@ -137,6 +137,17 @@ EXPLAINED_ROWS.update({
 })
 
 
+#: Learned planners with the information state (Table III's section of their own): registry key and name
+#: of each agent trained as ``INFO_VARIANT``, seeds pooled like a main row, paired against the agent's
+#: default row, head_to_estimate and Infotaxis at the information state's 8 headings.
+INFO_STATE = (("pc_dqn", "PC-DQN"), ("aid_rl", "AID-RL"), ("gmm_ig_rl", "GMM IG-RL"), ("agdc", "AGDC"),
+              ("mvg_rddpg", "MVG-RDDPG"), ("cig_rl", "CIG-RL"))
+INFO_VARIANT = "info_obs"
+INFO_HEADINGS = 8
+INFO_STATE_TITLE = ("learned planners that see each heading's expected information (`info_obs`: the method's "
+                    "state plus 8 headings' expected information; not the paper's states)")
+
+
 def _beyond_leaf(key: str, n: int) -> str:
     return key if n == 4 else f"{key}__h{n}"
 
@@ -463,8 +474,9 @@ class Builder:
                 former.rows += self.group_rows(b, rule, f"{name} (`{key}__{variant}`)", groups, envs, metrics, {},
                                                tests)
         beyond, beyond_pairs = self._beyond_section(b, rule, envs, metrics, tests, x)
+        info, info_pairs = self._info_state_section(b, rule, envs, metrics, tests, x, mains)
         sections += [floors, heads, grid, source] + ([former] if former.rows else [])
-        sections += [beyond] if beyond.rows else []
+        sections += [s for s in (beyond, info) if s.rows]
         fixed = {leaf for leaf, _ in FLOORS} | {f"{k}__h{n}" for k, _ in PAPER_PLANNERS[:2] for n in (8, 16)} \
             | {f"{k}__legacy_grid" for k, _ in PAPER_PLANNERS[:2]} \
             | {_beyond_leaf(k, n) for k, _ in BEYOND for n in BEYOND_HEADINGS}
@@ -510,6 +522,11 @@ class Builder:
         notes += [f"`{leaf}`: {line}." for leaf, line in EXPLAINED_ROWS.items()
                   if (leaf not in FORMER_LEAVES or leaf in former_shown)
                   and (leaf not in beyond_leaves or beyond.rows)]
+        if info.rows:
+            notes.append(f"`<agent>__{INFO_VARIANT}`: the agent's own state, reward and learner, its observation "
+                         f"extended by the expected information of the next reading at each of {INFO_HEADINGS} "
+                         "headings (Infotaxis's kernels; `agents/common/information_state.py`): a labelled "
+                         "variant, not the paper's method (docs/learned_planners.md).")
         notes += [f"{line} (read from its manifest)." for line in explained]
         old = sorted({f.rel for key, _ in PAPER_PLANNERS for env in envs for f in self.main_group(rule, env, key)
                       if f.pre_protocol})
@@ -521,8 +538,56 @@ class Builder:
         b.table = Table("table3", "Table III: comparison with existing methods (ours beside the paper's)",
                         "SR (%) and MTD (m) per environment; our value with its 95 % interval and count, the "
                         "paper's beside it.", self._groups(envs, metrics, True), sections, notes,
-                        self._paired_md(tests) + beyond_pairs)
+                        self._paired_md(tests) + beyond_pairs + info_pairs)
         return b
+
+    def _info_state_section(self, b: _Built, rule: str, envs: tuple[str, ...], metrics: tuple[_Metric, ...],
+                            tests: list, prefix: str, mains: set[str]) -> tuple[Section, str]:
+        """The section of ``INFO_STATE`` (only where such folders exist; their folders join ``mains``) and
+        the Markdown of its seed-aware paired SR comparisons against the agent's default row,
+        head_to_estimate and Infotaxis at ``INFO_HEADINGS`` headings, with each seed's paired MTD
+        difference against that Infotaxis (over the scenarios both solved)."""
+        sec = Section(prefix + INFO_STATE_TITLE)
+        lines = []
+        ref_leaf = f"infotaxis__h{INFO_HEADINGS}"
+        for key, name in INFO_STATE:
+            groups = self.variant_groups(rule, envs, key, INFO_VARIANT)
+            if not any(groups.values()):
+                continue
+            mains |= {f.rel for g in groups.values() for f in g}
+            sec.rows += self.group_rows(b, rule, f"{name}, information state (`{key}__{INFO_VARIANT}`)", groups,
+                                        envs, metrics, {}, tests)
+            for env in envs:
+                g = groups[env]
+                if not g:
+                    continue
+                cells = [f"{name} (`{key}__{INFO_VARIANT}`)", ENV_TITLES[env], _seeds_text([f.seed for f in g]),
+                         f"{100 * self.stats.row(g).sr.value:.1f}"]
+                for ref_group in (self.main_group(rule, env, key),
+                                  tuple(f for f in (self.cat.get(rule, env, "head_to_estimate"),) if f),
+                                  tuple(f for f in (self.cat.get(rule, env, ref_leaf),) if f)):
+                    if not ref_group:
+                        cells.append(MISSING)
+                        continue
+                    for f in ref_group:
+                        b.used[f.rel] = f
+                    cells.append(_pp(self.stats.paired_pooled(g, ref_group, conf=1.0 - ALPHA).sr_diff))
+                ref = self.cat.get(rule, env, ref_leaf)
+                cells.append(MISSING if ref is None else
+                             "; ".join(f"seed {f.seed}: {_metres(self.stats.paired(f, ref).mtd_diff)}" for f in g))
+                lines.append("| " + " | ".join(cells) + " |")
+        if not lines:
+            return sec, ""
+        head = ["## Learned planners with the information state, paired\n",
+                "SR differences (percentage points) with their 95 % seed-aware paired interval (two-level "
+                "bootstrap over training seeds and the shared frozen scenarios) against the agent's own default "
+                "row, `head_to_estimate` and Infotaxis with the information state's 8 headings "
+                f"(`{ref_leaf}`); then, per training seed, the paired MTD difference against that Infotaxis over "
+                "the scenarios both solved (95 % paired bootstrap; negative: the row's path is shorter).\n",
+                "| row | env | seeds | SR (%) | SR - default row, pp | SR - head_to_estimate, pp "
+                f"| SR - Infotaxis {INFO_HEADINGS} headings, pp | MTD - Infotaxis {INFO_HEADINGS} headings, m |",
+                "|---|---|---|---|---|---|---|---|"]
+        return sec, "\n" + "\n".join(head + lines) + "\n"
 
     def _beyond_section(self, b: _Built, rule: str, envs: tuple[str, ...], metrics: tuple[_Metric, ...],
                         tests: list, prefix: str) -> tuple[Section, str]:

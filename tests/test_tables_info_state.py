@@ -1,0 +1,54 @@
+"""Table III's section of learned planners with the information state (``tables.INFO_STATE``): its rows,
+seeds pooled, and their paired comparisons against the default row, head_to_estimate and Infotaxis at
+8 headings; none where no such folder exists."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ste_bench.report import tables as T
+
+from .synthetic_results import free_folder, learned_folder
+
+N = 200
+PAPER = Path(__file__).resolve().parent.parent / "paper_tables" / "paper_numbers.toml"
+
+
+def _success(sr: float) -> np.ndarray:
+    s = np.zeros(N, dtype=bool)
+    s[: round(sr * N)] = True
+    return s
+
+
+def test_rows_pool_seeds_and_pair_against_default_floor_and_infotaxis(tmp_path):
+    root = tmp_path / "results"
+    for env in ("env1", "env2"):
+        free_folder(root, env, "infotaxis", _success(0.95), {"n_headings": 8}, variant="h8", steps_ok=80)
+        free_folder(root, env, "head_to_estimate", _success(0.6), {})
+        for seed in (0, 1, 2):
+            learned_folder(root, env, "pc_dqn", seed, _success(0.3))
+            learned_folder(root, env, "pc_dqn", seed, _success(0.9), variant="info_obs")
+    md = T.build(root, T.load_paper(PAPER))["table3.md"]
+    assert T.INFO_STATE_TITLE in md
+    row = next(x for x in md.splitlines() if x.startswith("| PC-DQN, information state (`pc_dqn__info_obs`)"))
+    assert "| 90.0 [" in row and "short, seeds 0-2" in row
+    assert "`<agent>__info_obs`: the agent's own state" in md
+    pairs = md.split("## Learned planners with the information state, paired")[1].splitlines()
+    line = next(x for x in pairs if x.startswith("| PC-DQN (`pc_dqn__info_obs`) | Env 1 |"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[3] == "90.0" and cells[4].startswith("+60.0 [") and cells[5].startswith("+30.0 [")
+    assert cells[6].startswith("-5.0 [")
+    assert cells[7].startswith("seed 0: -60.0 [-60.0, -60.0]; seed 1:")  # 50 against 80 steps of 2 m
+    # The info_obs folders are rows of their section, never "other trained folders" nor a main row.
+    assert "| `pc_dqn__info_obs-short` |" not in md
+    main = next(x for x in md.splitlines() if x.startswith("| PC-DQN |"))
+    assert "| 30.0 [" in main
+
+
+def test_a_suite_without_them_has_no_such_section(tmp_path):
+    root = tmp_path / "results"
+    learned_folder(root, "env1", "pc_dqn", 0, _success(0.3))
+    md = T.build(root, T.load_paper(PAPER))["table3.md"]
+    assert T.INFO_STATE_TITLE not in md and "information state" not in md
