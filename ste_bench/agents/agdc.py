@@ -90,9 +90,22 @@ no border penalty); the other is noted where it differs (4 axis moves, 700 parti
   exploration the paper names).  Why DQN: the first of the paper's three learners, and the one the
   CIG-RL paper's comparison names with random exploration.
 
-Variants: ``default``; ``no_cessation`` (zeta 0: never stops itself); ``cig_reward`` (the shared
-CIG-RL extrinsic reward); ``shi_env`` (Shi's boundary rule: clip, no penalty); ``zeta_<x>`` (m);
-``headings_<n>``; composable with ``+``.
+* **Information state** (the labelled variant ``info_obs``; not the method's state)
+    - **What it changes**: the state above plus, for each of its 8 headings, the expected information of
+      the next reading there divided by the largest, I(p_k) / I_max (Infotaxis's kernels and reading grid,
+      ``common/information_state.py``; 0 for a move that leaves the area), and I_max / log 50: 9 more
+      inputs (8 -> 17).  Reward, learner, exploration and episode rules are unchanged, so the reward audit
+      stands. The goal detector still reads the belief only.
+    - **Why**: a model-free learner on a belief summary must discover from it which move is informative,
+      which Infotaxis computes in one pass and the training env computes anyway for the reward's
+      I(p_{t+1}); given it, the policy has to learn only how to trade it against the distance and the stop
+      (a probe on PC-DQN at ``short``: 94-95 % validation SR against 28.5 % for its default state).
+      Computed from the filter's belief and the position alone, the same in training and evaluation; about
+      1 ms per step more.
+
+Variants: ``default``; ``info_obs`` (the information state above); ``no_cessation`` (zeta 0: never stops
+itself); ``cig_reward`` (the shared CIG-RL extrinsic reward); ``shi_env`` (Shi's boundary rule: clip, no
+penalty); ``zeta_<x>`` (m); ``headings_<n>``; composable with ``+``.
 """
 
 from __future__ import annotations

@@ -91,12 +91,25 @@ aspect: what the sources do (**Public**), what this code does (**Ours**), and **
 * **Training**: the shared loop (TRAIN-branch scenarios, the env's rules above), like every learned
   agent.
 
-Variants: ``default``; ``mi`` (the expected MI of CIG-RL's Eq. 16 over the particle belief in place of
-the GMM gain, at Eq. 19's weight 1: CIG-RL's ``wo_pf_variance`` reward on this DQN);
-``variance_adaptive`` (CIG-RL's weight 1/sqrt(max(tr Cov_n, 0.01)) on d: the one difference Sec. IV-C
-names); ``info_only`` (10 IG_t alone); ``gmm_xy`` (GMM over (x, y)); ``headings_<n>``;
-``components_<n>`` (L); ``ig_x<k>`` (IG_t times k in place of 10; ``ig_x1`` is the default before
-issue 22); composable with ``+``.
+* **Information state** (the labelled variant ``info_obs``; not the method's state)
+    - **What it changes**: the state above plus, for each of its 8 headings, the expected information of
+      the next reading there divided by the largest, I(p_k) / I_max (Infotaxis's kernels and reading grid,
+      ``common/information_state.py``; 0 for a move that leaves the area), and I_max / log 50: 9 more
+      inputs (26 -> 35).  Reward, learner, exploration and episode rules are unchanged, so the reward
+      audit stands.
+    - **Why**: a model-free learner on a belief summary must discover from it which move is informative,
+      which Infotaxis computes in one pass and the training env computes anyway for the reward's
+      I(p_{t+1}); given it, the policy has to learn only how to trade it against the distance and the stop
+      (a probe on PC-DQN at ``short``: 94-95 % validation SR against 28.5 % for its default state).
+      Computed from the filter's belief and the position alone, the same in training and evaluation; about
+      1 ms per step more.
+
+Variants: ``default``; ``info_obs`` (the information state above); ``mi`` (the expected MI of CIG-RL's Eq.
+16 over the particle belief in place of the GMM gain, at Eq. 19's weight 1: CIG-RL's ``wo_pf_variance``
+reward on this DQN); ``variance_adaptive`` (CIG-RL's weight 1/sqrt(max(tr Cov_n, 0.01)) on d: the one
+difference Sec. IV-C names); ``info_only`` (10 IG_t alone); ``gmm_xy`` (GMM over (x, y));
+``headings_<n>``; ``components_<n>`` (L); ``ig_x<k>`` (IG_t times k in place of 10; ``ig_x1`` is the
+default before issue 22); composable with ``+``.
 """
 
 from __future__ import annotations

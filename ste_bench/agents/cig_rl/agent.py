@@ -76,12 +76,26 @@ aspect: what the paper gives (**Public**), what this code does (**Ours**), and *
   three seeds of validation scenarios to lose no SR.
 * **Training**: scenarios from the TRAIN branch; the env's rules above.
 
-Variants (Tables IV-V): ``default``, ``wo_curiosity_active`` (no curiosity, no active reward),
-``wo_curiosity``, ``wo_active_reward`` (step reward = I(p_{t+1}) only), ``wo_pf_variance`` (distance
-weight 1 instead of 1/sqrt(tr Cov)), ``wo_decoupled`` (r_a stored in the buffer), and ``eta_<x>``
-for any eta (the paper's sensitivity grid: 0.5, 1, 2.5, 5, 10).  "w/o active reward" is our
-reading: the paper does not say what replaces Eq. 19 when it is removed; we keep the mutual
-information term alone, the reward of information-only DRL planners.
+* **Information state** (the labelled variant ``info_obs``; not the method's state)
+    - **What it changes**: the state above plus, for each of 8 evenly spaced headings (its action is any
+      heading), the expected information of the next reading there divided by the largest, I(p_k) / I_max
+      (Infotaxis's kernels and reading grid, ``common/information_state.py``; 0 for a move that leaves the
+      area), and I_max / log 50: 9 more values in the belief part b_t (26 -> 35), which the curiosity
+      module then predicts as well.  Reward, learner, exploration and episode rules are unchanged, so the
+      reward audit stands.
+    - **Why**: a model-free learner on a belief summary must discover from it which move is informative,
+      which Infotaxis computes in one pass and the training env computes anyway for the reward's
+      I(p_{t+1}); given it, the policy has to learn only how to trade it against the distance and the stop
+      (a probe on PC-DQN at ``short``: 94-95 % validation SR against 28.5 % for its default state).
+      Computed from the filter's belief and the position alone, the same in training and evaluation; about
+      1 ms per step more.
+
+Variants (Tables IV-V): ``default``, ``info_obs`` (the information state above, a labelled variant),
+``wo_curiosity_active`` (no curiosity, no active reward), ``wo_curiosity``, ``wo_active_reward`` (step
+reward = I(p_{t+1}) only), ``wo_pf_variance`` (distance weight 1 instead of 1/sqrt(tr Cov)),
+``wo_decoupled`` (r_a stored in the buffer), and ``eta_<x>`` for any eta (the paper's sensitivity grid:
+0.5, 1, 2.5, 5, 10). "w/o active reward" is our reading: the paper does not say what replaces Eq. 19 when
+it is removed; we keep the mutual information term alone, the reward of information-only DRL planners.
 
 Study arms (which unstated choices make CIG-RL learn; every one off by default, so a default training
 and every committed checkpoint stay what they were, and each is recorded in a manifest only when set):
