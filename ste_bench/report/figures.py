@@ -379,6 +379,22 @@ def _missing(ax, area, text: str) -> None:
 # ----------------------------------------------------------------------------- all of them
 
 #: name -> function(results, out_dir) -> Figure, in the paper's order.
+def fig_learning_curves(results: Path, out_dir: Path) -> Figure:
+    from .learning_curves import plot_learning_curves
+    from .tables import load_paper
+
+    numbers = Path(__file__).resolve().parents[2] / "paper_tables" / "paper_numbers.toml"  # the checkout's
+    paper = load_paper(numbers).get("table3") if numbers.is_file() else None
+    paths, drawn = plot_learning_curves(results, out_dir / "learning_curves", paper)
+    caption = ("Validation SR against env steps (log axis), per learned agent (columns) and env (rows), not in the "
+               "paper: each training's snapshots and final model scored greedily on 100 validation scenarios "
+               "(eval branch, seed 7; `ste-bench curve`), the method's state and the information state "
+               "(`info_obs`), line the mean over training seeds, band their min-max; horizontal lines: "
+               "random_heading, head_to_estimate and Infotaxis on the same scenarios; star: the paper's "
+               "Table III SR, drawn at 8M env steps for its 80,000 episodes.  " + drawn)
+    return Figure("learning_curves", tuple(paths), caption)
+
+
 FIGURES: dict[str, Callable[[Path, Path], Figure]] = {
     "fig1b": fig1b_real_a_trajectories,
     "fig4": fig4_reading_maps,
@@ -386,6 +402,7 @@ FIGURES: dict[str, Callable[[Path, Path], Figure]] = {
     "fig6": fig6_cig_rl_episode,
     "fig7": fig7_auxiliary_reward,
     "robustness": fig_robustness,
+    "learning_curves": fig_learning_curves,
 }
 INDEX_NAME = "README.md"
 
