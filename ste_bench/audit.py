@@ -177,7 +177,7 @@ def audit(agent: str, env_spec: EnvSpec, variant: str = "default", profile: str 
 
     Raises:
         ValueError: an unknown agent, variant or profile, a planner that is not learned, or a
-            checkpoint of another agent.
+            checkpoint of another agent, of another env or of an unfinished training.
     """
     from .agents.common.binding import training_env
     from .agents.common.profiles import get_profile
@@ -201,8 +201,11 @@ def audit(agent: str, env_spec: EnvSpec, variant: str = "default", profile: str 
     train_env = training_env(trainer, env_spec, prof)  # the profile's filter and steps, the agent's rules
     scenarios = sample_scenarios(train_env, episodes, seed=seed)
     todo = [(label, make_planner(name, **config)) for label, name, config in behaviours]
-    if checkpoint is not None:
-        todo.append(("checkpoint", make_planner(agent, checkpoint=checkpoint)))
+    if checkpoint is not None:  # bound like `run`'s: another env's model or an unfinished training is refused
+        from .agents.common.binding import bind_checkpoint
+
+        bound = bind_checkpoint(checkpoint, env_spec.name)
+        todo.append(("checkpoint", make_planner(agent, **bound.planner_config({}))))
     result = [run_behaviour(trainer, train_env, scenarios, label, planner, gamma, progress) for label, planner in todo]
     label = trainer.variant + "".join(f" {k}={v}" for k, v in sorted((overrides or {}).items()))
     return AuditResult(trainer.name, label, env_spec.name, prof.name, gamma, seed, result)

@@ -271,12 +271,14 @@ def _checkpoint_config(args, env, config: dict) -> tuple[dict, str | None, EnvSp
         if planner_class(args.agent).needs_training:
             raise ValueError(f"{args.agent} is a learned planner: pass --checkpoint PATH of a model from "
                              f"`ste-bench train --agent {args.agent} --env {env.name}`")
-        if args.allow_other_env:
-            raise ValueError("--allow-other-env only applies with --checkpoint")
+        if args.allow_other_env or args.allow_incomplete:
+            flag = "--allow-other-env" if args.allow_other_env else "--allow-incomplete"
+            raise ValueError(f"{flag} only applies with --checkpoint")
         return config, None, env
     from .agents.common.binding import bind_checkpoint
 
-    bound = bind_checkpoint(str(given), env.name, allow_other_env=args.allow_other_env)  # refuses another env's
+    bound = bind_checkpoint(str(given), env.name, allow_other_env=args.allow_other_env,  # refuses another env's
+                            allow_incomplete=args.allow_incomplete)
     return bound.planner_config(config), bound.label, bound.evaluation_env(env)
 
 
@@ -413,6 +415,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--allow-other-env", action="store_true",
                    help="score a checkpoint on an env it was not trained on (the results folder then names "
                         "the training env)")
+    r.add_argument("--allow-incomplete", action="store_true",
+                   help="score the last checkpoint of an unfinished training (the results folder then says "
+                        "incomplete<env steps>); without it such a folder is refused")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)
 
@@ -489,6 +494,8 @@ def build_parser() -> argparse.ArgumentParser:
     pe.add_argument("--seed", type=int, default=None, help="draw the scenario from the eval branch with this seed")
     pe.add_argument("--checkpoint", default=None, metavar="PATH", help="trained model of a learned planner")
     pe.add_argument("--allow-other-env", action="store_true", help="draw a checkpoint on an env it was not trained on")
+    pe.add_argument("--allow-incomplete", action="store_true",
+                    help="draw the last checkpoint of an unfinished training")
     pe.add_argument("--config", action="append", default=[], metavar="KEY=VALUE",
                     help="planner hyperparameter, repeatable")
     pe.add_argument("--env-set", action="append", default=[], metavar="KEY=VALUE",

@@ -92,3 +92,27 @@ def test_a_folder_with_nothing_to_score_is_one_clear_error(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(ckpt.CheckpointError, match="no manifest.json"):
         score_curve(tmp_path / "empty")
+
+
+def test_an_unfinished_training_is_refused_with_its_resume_command_but_its_snapshots_load(trained, tmp_path, capsys):
+    import shutil
+
+    from ste_bench.cli import main
+
+    copy = tmp_path / "train" / "env1" / "pc_dqn" / "tiny-seed0"
+    shutil.copytree(trained, copy)
+    m = ckpt.read_manifest(copy)
+    (copy / ckpt.MANIFEST_NAME).write_text(json.dumps({**m, "status": "interrupted"}))
+    with pytest.raises(ckpt.CheckpointError, match="ste-bench train --agent pc_dqn --env env1 --profile tiny --seed 0"):
+        bind_checkpoint(copy, "env1")
+    assert bind_checkpoint(copy, "env1", allow_incomplete=True).label == "tiny-incomplete60"
+    assert bind_checkpoint(ckpt.snapshot_path(copy, 20), "env1").label == "tiny-step20"
+    rc = main(["run", "--agent", "pc_dqn", "--env", "1", "--checkpoint", str(copy), "--episodes", "1",
+               "--out", str(tmp_path / "res"), "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "unfinished training" in err[0] and "--allow-incomplete" in err[0]
+    assert not (tmp_path / "res").exists()
+    rc = main(["audit", "--agent", "pc_dqn", "--env", "1", "--checkpoint", str(copy), "--episodes", "1",
+               "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and "unfinished training" in err[-1]

@@ -128,12 +128,26 @@ class CheckpointBinding:
         return records.run_dir(out_dir, env_name, planner_name, self.variant(eval_label))
 
 
-def bind_checkpoint(checkpoint: str | Path, env_name: str, allow_other_env: bool = False) -> CheckpointBinding:
-    """Bind a training folder (or its model.zip) to evaluation on ``env_name``.
+def resume_command(manifest: dict) -> str:
+    """The ``ste-bench train`` command that resumes the training of ``manifest``."""
+    variant = manifest.get("variant", "default")
+    return (f"ste-bench train --agent {manifest.get('agent')} --env {(manifest.get('env') or {}).get('name')} "
+            f"--profile {(manifest.get('profile') or {}).get('name')} --seed {manifest.get('seed', 0)}"
+            + ("" if variant == "default" else f" --variant {variant}"))
+
+
+def bind_checkpoint(checkpoint: str | Path, env_name: str, allow_other_env: bool = False,
+                    allow_incomplete: bool = False) -> CheckpointBinding:
+    """Bind a training folder (its final model.zip, or one of its snapshots) to evaluation on ``env_name``.
+
+    Only a complete training's final model is a checkpoint: an unfinished one (manifest status
+    ``running``, ``interrupted`` or ``failed``) is refused with the command that resumes it, unless
+    ``allow_incomplete`` (its label then says ``incomplete<env steps>``).  A snapshot is a fixed model
+    whatever the training's status.
 
     Raises:
-        CheckpointError: no such folder, no model.zip, no manifest, or a model trained on another env
-            without ``allow_other_env``.
+        CheckpointError: no such folder, no model.zip, no manifest, an unfinished training without
+            ``allow_incomplete``, or a model trained on another env without ``allow_other_env``.
     """
     directory = resolve_checkpoint(checkpoint)
     manifest = read_manifest(directory)
@@ -141,6 +155,16 @@ def bind_checkpoint(checkpoint: str | Path, env_name: str, allow_other_env: bool
         raise CheckpointError(f"{directory} has no manifest.json; it was not written by `ste-bench train`")
     label = results_label(manifest, env_name, allow_other_env=allow_other_env)  # refuses another env's
     snapshot = snapshot_steps_of(checkpoint)
+    status = manifest.get("status")
+    if snapshot is None and status != "complete":
+        budget = (manifest.get("profile") or {}).get("total_steps")
+        if not allow_incomplete:
+            raise CheckpointError(f"{directory} is an unfinished training (status {status!r}, "
+                                  f"{manifest.get('env_steps')} of {budget} env steps): resume it with "
+                                  f"`{resume_command(manifest)}`, score one of its snapshots "
+                                  "(snapshots/model-<S>.zip), or pass --allow-incomplete (its results label then "
+                                  "says incomplete)")
+        label = f"{label}-incomplete{manifest.get('env_steps')}"
     if snapshot is not None:
         if str(snapshot) not in (manifest.get(SNAPSHOTS_KEY) or {}):
             raise CheckpointError(f"{checkpoint} is not a snapshot the manifest of {directory} records; point at "
@@ -149,4 +173,5 @@ def bind_checkpoint(checkpoint: str | Path, env_name: str, allow_other_env: bool
     return CheckpointBinding(directory.resolve(), manifest, label, snapshot)
 
 
-__all__ = ["CheckpointBinding", "bind_checkpoint", "training_binding", "training_dir", "training_env"]
+__all__ = ["CheckpointBinding", "bind_checkpoint", "resume_command", "training_binding", "training_dir",
+           "training_env"]
