@@ -96,3 +96,15 @@ def test_a_reading_of_the_reward_is_audited_through_set(capsys):
     assert "no_such" in capsys.readouterr().err
     assert main(["audit", "--agent", "cig_rl", "--env", "1", "--set", "reward..x=1"]) == 2
     assert "must look like KEY=VALUE" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("item, needle", [
+    ("reward.trace_floor=abc", "reward.trace_floor='abc' must be a finite number"),
+    ("reward.trace_floor=[1]", "reward.trace_floor=[1] must be a finite number"),
+    ("reward.trace_floor.x=1", "reward.trace_floor is a value, not a group of settings"),
+    ("reward.distance=2", "reward.distance=2 must be true or false"),
+])
+def test_a_set_value_of_the_wrong_type_is_one_line_naming_the_field(item, needle, capsys):
+    assert main(["audit", "--agent", "pc_dqn", "--env", "1", "--episodes", "1", "--no-progress", "--set", item]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0] and "internal error" not in err[0], err

@@ -29,23 +29,35 @@ import typing
 from typing import Any
 
 
-def apply_overrides(cfg: Any, overrides: dict) -> Any:
+def apply_overrides(cfg: Any, overrides: dict, prefix: str = "") -> Any:
     """``cfg`` with the nested ``overrides`` applied: ``{"curiosity": {"eta": 2.5}}`` replaces one field
-    of the nested ``curiosity`` config; every other field keeps its value.
+    of the nested ``curiosity`` config; every other field keeps its value.  Each value is checked
+    against its field's type (``check_config``'s rules) before the config's own ``__post_init__`` sees
+    it, so a wrong type is a message naming the field, not an error from inside the config.
 
     Raises:
-        ValueError: an override names a field the config does not have, or a value the config refuses.
+        ValueError: an override names a field the config does not have, gives a value of the wrong type
+            (a table for a plain field, text for a number) or a value the config refuses.
     """
     names = {f.name for f in dataclasses.fields(cfg)}
+    hints = typing.get_type_hints(type(cfg))
     changes = {}
     for key, value in overrides.items():
+        where = prefix + key
         if key not in names:
             raise ValueError(f"{type(cfg).__name__} has no field {key!r} (fields: {', '.join(sorted(names))})")
         current = getattr(cfg, key)
         if isinstance(value, dict) and dataclasses.is_dataclass(current):
-            value = apply_overrides(current, value)
+            value = apply_overrides(current, value, where + ".")
+        elif isinstance(value, dict):
+            raise ValueError(f"{where} is a value, not a group of settings: set {where}=VALUE")
+        else:
+            _check_field(hints.get(key), value, where)
         changes[key] = value
-    return dataclasses.replace(cfg, **changes)
+    try:
+        return dataclasses.replace(cfg, **changes)
+    except TypeError as err:  # a type the annotations leave to __post_init__ (e.g. an optional field)
+        raise ValueError(f"{prefix}{', '.join(changes)}: {err}") from None
 
 
 def merge_overrides(first: dict, second: dict) -> dict:
@@ -127,20 +139,26 @@ def check_config(cfg: Any, prefix: str = "") -> None:
     hints = typing.get_type_hints(type(cfg))
     for f in dataclasses.fields(cfg):
         value, where, tp = getattr(cfg, f.name), prefix + f.name, hints.get(f.name)
+        _check_field(tp, value, where)
         if dataclasses.is_dataclass(tp):
-            if not isinstance(value, tp):
-                raise ValueError(f"{where}={value!r} must be a {tp.__name__}")
             check_config(value, where + ".")
-        elif typing.get_origin(tp) is tuple:
-            args = typing.get_args(tp)
-            item = args[0] if len(args) == 2 and args[1] is Ellipsis else None
-            if not isinstance(value, tuple):
-                raise ValueError(f"{where}={value!r} must be a tuple")
-            if item is not None:
-                for i, v in enumerate(value):
-                    _check_scalar(item, v, f"{where}[{i}]")
-        else:
-            _check_scalar(tp, value, where)
+
+
+def _check_field(tp, value, where: str) -> None:
+    """One field's value against its annotation ``tp`` (a nested config only by its type)."""
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, tp):
+            raise ValueError(f"{where}={value!r} must be a {tp.__name__}")
+    elif typing.get_origin(tp) is tuple:
+        args = typing.get_args(tp)
+        item = args[0] if len(args) == 2 and args[1] is Ellipsis else None
+        if not isinstance(value, tuple):
+            raise ValueError(f"{where}={value!r} must be a tuple")
+        if item is not None:
+            for i, v in enumerate(value):
+                _check_scalar(item, v, f"{where}[{i}]")
+    else:
+        _check_scalar(tp, value, where)
 
 
 def _check_scalar(tp, value, where: str) -> None:
