@@ -34,7 +34,7 @@ from .envs import EnvSpec
 from .planner import STOP
 from .registry import make_planner, planner_class
 from .report.metrics import bootstrap_mean, success_rate
-from .sim.scenario import Scenario, sample_scenarios
+from .sim.scenario import Scenario, check_episode_count, sample_scenarios
 
 #: (label, registered planner, config) of the reference behaviours, in the order they are reported.
 REFERENCE_BEHAVIOURS: tuple[tuple[str, str, dict], ...] = (
@@ -186,8 +186,7 @@ def audit(agent: str, env_spec: EnvSpec, variant: str = "default", profile: str 
     if not cls.needs_training:
         raise ValueError(f"{agent} is not a learned planner: the audit measures a training reward; choose one "
                          "of the learned planners (`ste-bench list`)")
-    if episodes < 1:
-        raise ValueError(f"--episodes {episodes} must be >= 1")
+    check_episode_count(episodes)
     if seed < 0:
         raise ValueError(f"--seed {seed} must be >= 0")
     prof = get_profile(profile)

@@ -80,9 +80,9 @@ from .envs.overrides import _SCENARIO_FIELDS, apply_env_overrides  # noqa: E402,
 
 def _cmd_run(args) -> int:
     from .envs import load_env
+    from .sim.scenario import check_episode_count
 
-    if args.episodes < 1:
-        raise ValueError(f"--episodes {args.episodes} must be >= 1")
+    check_episode_count(args.episodes)
     if args.workers < 1:
         raise ValueError(f"--workers {args.workers} must be >= 1 (number of worker processes)")
     if args.seed is not None and args.seed < 0:
@@ -153,9 +153,9 @@ def _cmd_train(args) -> int:
 
 def _cmd_curve(args) -> int:
     from .agents.common.validation_curve import score_curve
+    from .sim.scenario import check_episode_count
 
-    if args.episodes < 1:
-        raise ValueError(f"--episodes {args.episodes} must be >= 1")
+    check_episode_count(args.episodes)
     if args.workers < 1:
         raise ValueError(f"--workers {args.workers} must be >= 1 (number of worker processes)")
     if args.seed < 0:

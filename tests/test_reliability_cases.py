@@ -335,6 +335,8 @@ SPEC_CASES = {
     "defaults seeds negative": ("[defaults]\nseeds = [-2]\n[[cells]]\nplanner = 'cig_rl'\n",
                                 r"\[defaults\]: seed -2 must be >= 0"),
     "zero episodes": ("[[cells]]\nplanner = 'infotaxis'\nepisodes = 0\n", "episodes = 0 must be >= 1"),
+    "a trillion episodes": ("[[cells]]\nplanner = 'infotaxis'\nepisodes = 1000000000000\n",
+                            "episodes = 1000000000000 must be <= 1,000,000"),
     "episodes a string": ("[[cells]]\nplanner = 'infotaxis'\nepisodes = '10'\n",
                           "episodes must be an integer >= 1, got a string"),
     "defaults episodes fractional": ("[defaults]\nepisodes = 2.5\n[[cells]]\nplanner = 'infotaxis'\n",

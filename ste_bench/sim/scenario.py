@@ -97,11 +97,27 @@ def _sample_one(env: EnvSpec, seq: np.random.SeedSequence, scenario_id: int) -> 
                     float(sx), float(sy), episode_seed)
 
 
+#: The most scenarios one draw (one run, one audit) may hold: each is a Python object of ~1 kB, and a run
+#: keeps its draw in memory, so a mistyped count would otherwise grow until the machine runs out.
+MAX_EPISODES = 1_000_000
+
+
+def check_episode_count(n: int, option: str = "--episodes") -> int:
+    """``n`` when 1 <= n <= ``MAX_EPISODES``; else ValueError naming ``option`` and the bound."""
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_EPISODES:
+        raise ValueError(f"{option} {n!r} must be an integer from 1 to {MAX_EPISODES:,} (one draw; split a larger "
+                         "evaluation into runs over other --seed draws)")
+    return n
+
+
 def sample_scenarios(env: EnvSpec, n: int, seed: int = FROZEN_EVAL_SEED, branch: int = EVAL,
                      start: int = 0) -> list[Scenario]:
-    """Draw scenarios ``start .. start+n-1`` of (branch, env, seed).  Each depends only on its index."""
+    """Draw scenarios ``start .. start+n-1`` of (branch, env, seed).  Each depends only on its index
+    (at most ``MAX_EPISODES`` per draw)."""
     if n < 0 or start < 0:
         raise ValueError("n and start must be >= 0")
+    if n > MAX_EPISODES:
+        raise ValueError(f"{n:,} scenarios in one draw: at most {MAX_EPISODES:,}")
     if branch not in (TRAIN, EVAL):
         raise ValueError("branch must be TRAIN (0) or EVAL (1)")
     if seed < 0:

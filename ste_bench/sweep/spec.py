@@ -59,7 +59,7 @@ and table, and the field):
 * ``eval_label`` a safe path component; a learned cell's ``config`` needs one;
 * ``out`` / ``train_out`` non-empty paths that are not files; ``profile`` a training profile;
 * ``seeds`` a non-empty list of distinct integers >= 0 (``seed`` one of them), ``episodes`` an integer
-  >= 1, ``eval_seed`` an integer >= 0;
+  from 1 to 1,000,000 (``sim.scenario.MAX_EPISODES``), ``eval_seed`` an integer >= 0;
 * ``config`` and ``env_set`` tables; every ``env_set`` field an editable env field with a value the env
   accepts (checked on each of the cell's envs, as ``--env-set`` would be).
 
@@ -190,6 +190,15 @@ def _integer(where: str, key: str, value, minimum: int) -> int:
     return value
 
 
+def _episodes(where: str, value) -> int:
+    from ..sim.scenario import MAX_EPISODES
+
+    n = _integer(where, "episodes", value, 1)
+    if n > MAX_EPISODES:
+        raise _fail(where, f"episodes = {n} must be <= {MAX_EPISODES:,} (one draw)")
+    return n
+
+
 def _seeds(where: str, key: str, value) -> tuple[int, ...]:
     if not isinstance(value, list):
         raise _fail(where, f"{key} must be a list of training seeds (integers >= 0), got {_kind(value)} "
@@ -306,7 +315,7 @@ def _defaults(p: Path, given) -> dict:
     if "envs" in given:
         d["envs"] = _string_list(where, "envs", given["envs"], "env names")
     if "episodes" in given:
-        d["episodes"] = _integer(where, "episodes", given["episodes"], 1)
+        d["episodes"] = _episodes(where, given["episodes"])
     for key in ("out", "train_out"):
         if key in given:
             d[key] = _path(where, key, given[key])
@@ -351,7 +360,7 @@ def _cells(p: Path, i: int, entry: dict, defaults: dict, envs_cache: _Envs) -> l
     out = _path(where, "out", entry["out"]) if "out" in entry else defaults["out"]
     train_out = _path(where, "train_out", entry["train_out"]) if "train_out" in entry else defaults["train_out"]
     profile = _profile(where, "profile", entry["profile"]) if "profile" in entry else defaults["profile"]
-    episodes = _integer(where, "episodes", entry["episodes"], 1) if "episodes" in entry else defaults["episodes"]
+    episodes = _episodes(where, entry["episodes"]) if "episodes" in entry else defaults["episodes"]
     eval_seed = _integer(where, "eval_seed", entry["eval_seed"], 0) if "eval_seed" in entry else None
     eval_label = _string(where, "eval_label", entry.get("eval_label", ""))
     if eval_label:

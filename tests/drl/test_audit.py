@@ -76,7 +76,7 @@ def test_the_audit_refuses_bad_input_in_one_line(capsys):
     assert main(["audit", "--agent", "infotaxis", "--env", "1", "--episodes", "2"]) == 2
     assert "not a learned planner" in capsys.readouterr().err
     assert main(["audit", "--agent", "cig_rl", "--env", "1", "--episodes", "0"]) == 2
-    assert "--episodes 0 must be >= 1" in capsys.readouterr().err
+    assert "--episodes 0 must be an integer from 1 to 1,000,000" in capsys.readouterr().err
     assert main(["audit", "--agent", "cig_rl", "--env", "1", "--profile", "huge"]) == 2
     assert "huge" in capsys.readouterr().err
 
