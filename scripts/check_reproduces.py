@@ -188,6 +188,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sample", type=int, default=20, help="rows per folder, evenly spaced (default 20)")
     ap.add_argument("--ids", default=None, help="comma-separated scenario ids instead of --sample")
     args = ap.parse_args(argv)
+    if args.sample < 1:
+        print(f"check_reproduces: --sample {args.sample} must be >= 1 (rows per folder)", file=sys.stderr)
+        return 2
     ids = None
     if args.ids:
         try:
