@@ -152,7 +152,7 @@ def _cmd_train(args) -> int:
 
 
 def _cmd_curve(args) -> int:
-    from .agents.common.validation_curve import score_curve
+    from .curve import score_curve
     from .sim.scenario import check_episode_count
 
     check_episode_count(args.episodes)

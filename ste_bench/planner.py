@@ -15,7 +15,8 @@ and ``ste-bench run --agent mypkg.mod:GoNorth --env 2`` runs it with no registra
 there (e.g. AGDC's goal detection, ``ste_bench.agents.agdc``).  The runner makes no move, scores the
 estimate of the belief the planner was just shown (the filter's weighted mean after the latest
 reading) and records the reason ``"stopped"``; a stop counts as a declared estimate, so the episode
-is a success when that estimate lies within the success radius (``runner/episode.py``).  A planner
+is a success when that estimate lies within the success radius (the episode rules,
+``runner/stepper.py``).  A planner
 that never returns ``STOP`` runs exactly as before.
 """
 

@@ -39,7 +39,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("checker", "report"),                                     # the contract test; tables, figures
     ("baselines",),                                            # training-free planners
     ("agents",),                                               # learned planners
-    ("sweep", "audit"),                                        # table cells; reward audits
+    ("sweep", "audit", "curve"),                               # table cells; reward audits; validation curves
     ("cli",),                                                  # the command line
     ("__main__",),
 )

@@ -28,6 +28,13 @@ REFERENCES = (("random_heading", "random heading", ":"), ("head_to_estimate", "h
               ("infotaxis", "Infotaxis (4 headings)", "-"))
 ENVS = ("env1", "env2")
 PAPER_STEPS = 80_000 * 100
+#: The validation curve's files and scenarios (written by ``ste_bench.curve``, read here): per training
+#: folder, ``CURVE_DIR/`` (a results folder per point) and ``CURVE_CSV`` (one row per point).
+VALIDATION_SEED = 7
+VALIDATION_EPISODES = 100
+CURVE_DIR = "curve"
+CURVE_CSV = "curve.csv"
+CURVE_COLUMNS = ["env_steps", "final", "episodes", "successes", "sr", "sr_lo", "sr_hi", "mtd_m", "best", "model"]
 _FOLDER = re.compile(r"(?P<profile>[a-z0-9_]+)-seed(?P<seed>[0-9]+)")
 
 
@@ -45,8 +52,6 @@ class Curve:
 
 def find_curves(results: Path) -> list[Curve]:
     """Every curve.csv of a default or ``info_obs`` training under ``results/train``."""
-    from ..agents.common.validation_curve import CURVE_CSV
-
     out = []
     states = {s for s, _, _ in STATES}
     agents = {a for a, _ in AGENTS}
@@ -72,8 +77,6 @@ def seed_band(curves: list[Curve]) -> pd.DataFrame:
 
 
 def _reference_sr(results: Path, env: str, planner: str) -> float | None:
-    from ..agents.common.validation_curve import VALIDATION_EPISODES, VALIDATION_SEED
-
     folder = Path(results) / "validation" / env / planner
     try:
         manifest = pd.read_json(folder / "manifest.json", typ="series")
@@ -140,4 +143,5 @@ def plot_learning_curves(results: Path, out_stem: Path, paper: dict | None = Non
     return save_both(fig, out_stem), text
 
 
-__all__ = ["Curve", "find_curves", "plot_learning_curves", "seed_band"]
+__all__ = ["CURVE_COLUMNS", "CURVE_CSV", "CURVE_DIR", "Curve", "VALIDATION_EPISODES", "VALIDATION_SEED", "find_curves",
+           "plot_learning_curves", "seed_band"]

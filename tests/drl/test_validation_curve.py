@@ -10,7 +10,7 @@ import pytest
 from ste_bench.agents.common import checkpoint as ckpt
 from ste_bench.agents.common import profiles, training
 from ste_bench.agents.common.binding import bind_checkpoint
-from ste_bench.agents.common.validation_curve import CURVE_COLUMNS, CURVE_CSV, curve_points, score_curve
+from ste_bench.curve import CURVE_COLUMNS, CURVE_CSV, curve_points, score_curve
 
 
 @pytest.fixture(scope="module")

@@ -1,49 +1,44 @@
 """The gymnasium training environment: the shared simulator and particle filter, no second simulator.
 
-One episode is the runner's loop (``runner/episode.py``) seen from the agent: the same plume, sensor,
-filter, stop rule and area rule; only the rewards (``rewards.py``) and the observation encoder
-(``encoders.py``) are added.  Scenarios come from the TRAIN branch of the scenario tree
-(``sim.scenario.train_scenarios``), disjoint from every evaluation draw: episode k of training seed S
-is train scenario k of seed S, so a resumed training continues the same scenario stream.
+One episode is the runner's: ``reset`` and ``step`` drive the same ``runner.stepper.EpisodeStepper``
+as the evaluation loop, so the first reading, convergence before the step limit, the boundary rule,
+the stop and the declared estimate are the rules stated there, once.  What training adds is here:
+the rewards (``rewards.py``), the observation encoder (``encoders.py``), the success radius of
+training (``env.train_success_radius``, 3 m) and the refused move.  Scenarios come from the TRAIN
+branch of the scenario tree (``sim.scenario.train_scenarios``), disjoint from every evaluation draw:
+episode k of training seed S is train scenario k of seed S, so a resumed training continues the same
+scenario stream.
 
 Action: by default one value a in [-1, 1], heading = a * pi (paper Eq. 9 with a fixed step length);
 any action set of ``actions.py`` (e.g. ``DiscreteHeadings(8)`` for DQN agents) via ``actions=``.
 Observation: ``encoder.encode(belief, position, last_heading)``, float32 in [0, 1]^dim; ``last_heading``
 is the heading of the step's action (rad, also when the move was refused), None after ``reset``.
-Termination: convergence of the filter (success when the estimate is within the training radius,
-3 m; +10).  The boundary rule is the env spec's (``EnvSpec.boundary``).  Under the suite's ("suite",
-the default) a move that would leave the area gets -5 and is refused: the agent stays and senses again
-(``RewardConfig.out_of_area_ends_episode`` makes it terminal instead, the evaluation runner's rule).
-Under "clip" (the runner's rule too, so training and evaluation share it) the position is clipped to
-the area's edge and the move counts: the step's own reward at the clipped position, plus
-``RewardConfig.out_of_area_penalty`` as the ``boundary`` term (an agent whose source pays no border
-penalty sets it to 0), and ``info["clipped_move"]`` is True.
-Truncation: the step limit.
-Cessation (the agent ends its own episode, the training twin of ``planner.STOP`` in the runner;
-reason ``"stopped"``, terminal): an action whose heading is ``STOP`` (a learned cessation action:
-no move, no reading) or, after a step's update, the ``cessation`` rule on the belief (an agent's goal
-detection, e.g. AGDC's, checked where the runner would ask the planner: after the convergence and
-step-limit checks).  A stop declares the estimate, so it is scored like a convergence: +10 when the
-estimate is within the training radius; otherwise 0 for the action (nothing happened) and the step's
-own reward for the rule.  Without either (the default) nothing changes, bit for bit.
-Every extrinsic reward (step reward, success bonus, out-of-area penalty) is multiplied by
+Rewards by outcome: a declared estimate within the training radius (a convergence, or a stop) earns
+the success bonus (+10) in place of the step's reward; otherwise each step earns the step reward
+(information, distance).  The boundary rule is the env spec's (``EnvSpec.boundary``).  Under "clip"
+the move counts and the step's reward gets ``RewardConfig.out_of_area_penalty`` as the ``boundary``
+term (an agent whose source pays no border penalty sets it to 0; ``info["clipped_move"]`` is True).
+Under "suite" a move that would leave the area gets the penalty and is refused: the agent stays and
+senses again (``EpisodeStepper.refuse``), unless ``RewardConfig.out_of_area_ends_episode`` makes it
+terminal (the evaluation rule).  Cessation: an action whose heading is ``STOP`` (no move, no reading)
+or, after a step's update, the ``cessation`` rule on the belief (an agent's goal detection, e.g.
+AGDC's, checked where the runner would ask the planner: after the convergence and step-limit checks);
+reason ``"stopped"``, terminal, scored like a convergence (for the action: 0 when not a success, as
+nothing happened).  Truncation: the step limit.  Every extrinsic reward is multiplied by
 ``RewardConfig.scale`` (1 by default: x * 1.0 is x exactly).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
 
-from ..._arrays import readonly_view
 from ...belief.view import BeliefView
 from ...envs import EnvSpec
 from ...planner import STOP, Observation
-from ...runner.episode import make_filter, make_task, read_sensor
-from ...sim.mismatch import TruePlume
+from ...runner.stepper import CLIPPED, OUTSIDE, EpisodeStepper
 from ...sim.scenario import Scenario, train_scenarios
 from .actions import ContinuousHeading, HeadingActions
 from .encoders import BeliefEncoder, GMMBeliefEncoder, make_encoder
@@ -117,25 +112,40 @@ class STEEnv(gym.Env):
             scenario = train_scenarios(self.spec_env, 1, seed=self.train_seed, start=self.episode_index)[0]
             self.episode_index += 1
         self._scenario = scenario
-        self.task = make_task(self.spec_env, scenario)
-        self._noise_rng, filter_rng, _ = scenario.episode_rngs()
-        self.pf = make_filter(self.task, filter_rng)
-        self._truth = TruePlume(scenario, self.spec_env)  # the readings' plume (sim/mismatch.py)
-        self.x, self.y = float(scenario.start_x), float(scenario.start_y)
-        self.steps = 0
-        self._sense()
+        self.episode = EpisodeStepper.for_env(self.spec_env, scenario)  # the first reading (stepper rule 1)
+        self.task = self.episode.task
+        self._on_reading()
         self.encoder.reset(self.task)
-        self.belief = self.pf.view()
         return self.encoder.encode(self.belief, (self.x, self.y)), {"scenario_id": scenario.scenario_id}
 
-    def _sense(self) -> None:
-        z = read_sensor(self._scenario, self._truth.constants(self.steps), self.task.sensor, self._noise_rng,
-                        self.x, self.y)
-        self.pf.update((self.x, self.y), z)
+    def _on_reading(self) -> None:
+        """Called after every reading (the first, and each step's): a hook for an agent's env that feeds
+        its encoder more than the belief (MVG-RDDPG's reading history)."""
 
-    def _error(self) -> float:
-        est = self.belief.estimate
-        return math.hypot(est[0] - self._scenario.xs, est[1] - self._scenario.ys)
+    @property
+    def belief(self) -> BeliefView:
+        """The filter's belief after the latest reading."""
+        return self.episode.belief
+
+    @property
+    def x(self) -> float:
+        """The agent's position, m (x)."""
+        return self.episode.x
+
+    @property
+    def y(self) -> float:
+        """The agent's position, m (y)."""
+        return self.episode.y
+
+    @property
+    def steps(self) -> int:
+        """Moves made in this episode (refused moves included)."""
+        return self.episode.steps
+
+    @property
+    def pf(self):
+        """The episode's particle filter."""
+        return self.episode.pf
 
     def planner_observation(self) -> Observation:
         """What a planner would be shown at this decision (the runner's ``Observation`` of the current
@@ -143,10 +153,7 @@ class STEEnv(gym.Env):
         can act in the training env (AID-RL's Entrotaxis exploration)."""
         if self._scenario is None:
             raise RuntimeError("call reset() before planner_observation()")
-        return Observation(step=self.steps, position=readonly_view((self.x, self.y), dtype=np.float64),
-                           reading=float(self.pf.readings[-1]),
-                           positions=readonly_view(self.pf.positions, dtype=np.float64),
-                           readings=readonly_view(self.pf.readings, dtype=np.float64), belief=self.belief)
+        return self.episode.observation()
 
     def _cease(self):
         """The cessation action: no move, no reading; the episode ends ``stopped`` with the current
@@ -167,7 +174,7 @@ class STEEnv(gym.Env):
     def _declare(self, info: dict, reason: str) -> bool:
         """The episode ends declaring its estimate (a convergence or a stop): ``info`` gets ``reason``,
         the error and whether the estimate lies within the training radius, which is returned."""
-        err = self._error()
+        err = self.episode.error()
         success = err <= self.spec_env.train_success_radius
         info.update(reason=reason, is_success=success, error_m=err)
         return success
@@ -179,38 +186,35 @@ class STEEnv(gym.Env):
         if heading is STOP:  # a cessation action: the agent ends its episode here
             return self._cease()
         cfg = self.reward_cfg
-        nx, ny = self.task.next_position((self.x, self.y), heading)
+        ep = self.episode
         info = self._step_info()
-        inside = self.task.contains(nx, ny)
-        clipped = not inside and self.task.boundary == "clip"
-        if clipped:  # the "clip" rule: the move counts, ending on the area's edge (the penalty is added below)
-            nx, ny = self.task.clip_to_area(nx, ny)
-            inside = True
-        if not inside and cfg.out_of_area_ends_episode:
-            info.update(reason="out_of_area", error_m=self._error(),
+        nx, ny, where = ep.landing(heading)  # stepper rule 5: inside, clipped to the edge, or outside
+        if where == OUTSIDE and cfg.out_of_area_ends_episode:
+            info.update(reason="out_of_area", error_m=ep.error(),
                         reward_terms={"boundary": cfg.out_of_area_penalty * cfg.scale})
             obs = self.encoder.encode(self.belief, (self.x, self.y), last_heading=heading)
             return obs, cfg.out_of_area_penalty * cfg.scale, True, False, info
         # RewardConfig.information_kind: Eq. 16's expected MI now, or the realised GMM gain after the reading.
         expected_mi = cfg.information and cfg.information_kind == "mi"
         gmm_ig = cfg.information and cfg.information_kind == "gmm_ig"
-        if inside:
+        moved = where != OUTSIDE
+        if moved:
             # I(p_{t+1}) under the belief before the new reading (Eq. 16).
             mi = information_term(self.belief, (nx, ny), self.task, cfg.mi_cells) if expected_mi else 0.0
-            self.x, self.y = nx, ny
-        self.steps += 1
-        self._sense()  # at the new position, or again where it stands when the move was refused
-        self.belief = self.pf.view()
+            ep.move_to(nx, ny)
+        else:
+            ep.refuse()  # the suite's rule in training: the agent stays and senses again
+        self._on_reading()
         fit_before = getattr(self.encoder, "last_fit", None)  # the GMM of b_t, before encode refits on b_{t+1}
         obs = self.encoder.encode(self.belief, (self.x, self.y), last_heading=heading)
-        if inside:
+        if moved:
             if gmm_ig:  # the realised GMM information gain of the step (rewards.gmm_information_gain)
                 mi = gmm_information_gain(fit_before, self.encoder.last_fit)
             weight = adaptive_weight(self.belief.normalised_trace, cfg.trace_floor)
             dist = distance_term((self.x, self.y), self.belief.estimate, self.task, cfg.distance_units)
             reward = step_reward(mi, dist, weight, cfg)
             info.update(mi=mi, distance=dist, weight=weight, reward_terms=step_terms(mi, dist, weight, cfg))
-            if clipped:
+            if where == CLIPPED:
                 reward += cfg.out_of_area_penalty
                 info["clipped_move"] = True
                 info["reward_terms"]["boundary"] = cfg.out_of_area_penalty * cfg.scale
@@ -218,16 +222,16 @@ class STEEnv(gym.Env):
             reward = cfg.out_of_area_penalty
             info.update(refused_move=True, reward_terms={"boundary": cfg.out_of_area_penalty * cfg.scale})
         terminated = truncated = False
-        if self.belief.convergence_stat(self.task.convergence_metric) < self.task.convergence_threshold:
+        reason = ep.end_reason()  # stepper rules 2-3, then the agent's own stop rule where the runner would ask
+        if reason == "converged":
             terminated = True
             if self._declare(info, "converged"):
                 reward = cfg.success_bonus
                 info["reward_terms"] = {"goal": cfg.success_bonus * cfg.scale}
-        elif self.steps >= self.task.max_steps:
+        elif reason == "max_steps":
             truncated = True
-            info.update(reason="max_steps", error_m=self._error())
+            info.update(reason="max_steps", error_m=ep.error())
         elif self.cessation is not None and self.cessation(self.belief):
-            # The agent's stop rule fires where the runner would ask it next (after its own two checks).
             terminated = True
             if self._declare(info, "stopped"):
                 reward = cfg.success_bonus

@@ -384,8 +384,7 @@ def _make_env_class():
             super().__init__(env, encoder, base, seed, actions=actions)
             self.mvg_reward = reward
 
-        def _sense(self) -> None:
-            super()._sense()
+        def _on_reading(self) -> None:
             self.encoder.readings = self.pf.readings  # what the next encode consumes
 
         def step(self, action):

@@ -1,4 +1,5 @@
-"""Validation curves: a training's snapshots and final model, each scored on validation scenarios.
+"""Validation curves (``ste-bench curve``): a training's snapshots and final model, each scored on
+validation scenarios.
 
 The points of a training folder's curve are its snapshots (``snapshots/model-<S>.zip``, the env steps of
 ``profiles.snapshot_steps``, as its manifest records them) and, once the training is complete, its final
@@ -20,15 +21,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from ... import provenance
-from .checkpoint import SNAPSHOTS_KEY as _SNAPSHOTS
-from .checkpoint import CheckpointError, read_manifest, resolve_checkpoint, snapshot_path
-
-VALIDATION_SEED = 7
-VALIDATION_EPISODES = 100
-CURVE_DIR = "curve"
-CURVE_CSV = "curve.csv"
-CURVE_COLUMNS = ["env_steps", "final", "episodes", "successes", "sr", "sr_lo", "sr_hi", "mtd_m", "best", "model"]
+from . import provenance
+from .agents.common.checkpoint import SNAPSHOTS_KEY as _SNAPSHOTS
+from .agents.common.checkpoint import CheckpointError, read_manifest, resolve_checkpoint, snapshot_path
+from .report.learning_curves import CURVE_COLUMNS, CURVE_CSV, CURVE_DIR, VALIDATION_EPISODES, VALIDATION_SEED
 
 
 def curve_points(directory: Path, manifest: dict) -> list[tuple[int, Path, bool]]:
@@ -48,12 +44,12 @@ def score_curve(training_dir: str | Path, episodes: int = VALIDATION_EPISODES, s
         CheckpointError: not a training folder, or one with no point to score yet.
         ValueError: bad ``episodes`` / ``workers`` (before anything runs).
     """
-    from ...envs import load_env
-    from ...report.metrics import mean_travel_distance, success_rate
-    from ...runner.evaluate import evaluate
-    from ...runner.records import load_results
-    from ...sim.scenario import eval_scenarios
-    from .binding import bind_checkpoint
+    from .agents.common.binding import bind_checkpoint
+    from .envs import load_env
+    from .report.metrics import mean_travel_distance, success_rate
+    from .runner.evaluate import evaluate
+    from .runner.records import load_results
+    from .sim.scenario import eval_scenarios
 
     if episodes < 1 or workers < 1:
         raise ValueError(f"episodes={episodes} and workers={workers} must be >= 1")
