@@ -49,11 +49,11 @@ def free_folder(root: Path, env: str, planner: str, success: np.ndarray, config:
 
 
 def learned_folder(root: Path, env: str, planner: str, seed: int, success: np.ndarray,
-                   variant: str = "default") -> Path:
+                   variant: str = "default", profile: str = "short") -> Path:
     """``root/<env>/<planner>__[<variant>-]short[-seed<S>]``: one row per scenario id 0..n-1 (success
     ``success[id]``: converged in 50 steps within 0.5 m, else the 300-step limit at 5 m) of a model of
-    ``planner`` trained as ``variant`` with seed ``seed`` at the ``short`` profile."""
-    label = ("short" if variant == "default" else f"{variant}-short") + (f"-seed{seed}" if seed else "")
+    ``planner`` trained as ``variant`` with seed ``seed`` at ``profile`` (default ``short``)."""
+    label = (profile if variant == "default" else f"{variant}-{profile}") + (f"-seed{seed}" if seed else "")
     d = root / env / f"{planner}__{label}"
     d.mkdir(parents=True)
     (d / "episodes.csv").write_text(_rows(planner, env, label, success, 50), encoding="utf-8")
@@ -62,7 +62,7 @@ def learned_folder(root: Path, env: str, planner: str, seed: int, success: np.nd
             "env": {"spec": {"name": env, "convergence_metric": "position_std_m", "convergence_threshold": 0.1}},
             "planner": {"name": planner, "class": f"fixture:{planner}",
                         "config": {"agent_config": {}, "variant": variant,
-                                   "checkpoint": {"env": env, "profile": "short", "seed": seed}}},
+                                   "checkpoint": {"env": env, "profile": profile, "seed": seed}}},
             "variant": label, "scenarios": {"kind": "frozen"}, "schema": 1,
         },
         "runs": [{"status": "complete", "git_commit": "0" * 40, "n_requested": len(success),

@@ -1,6 +1,6 @@
-"""Table III's section of learned planners with the information state (``tables.INFO_STATE``): its rows,
-seeds pooled, and their paired comparisons against the default row, head_to_estimate and Infotaxis at
-8 headings; none where no such folder exists."""
+"""Table III's learned sections: the information state (``tables.INFO_STATE``: its rows, seeds pooled,
+and their paired comparisons against the default row, head_to_estimate and Infotaxis at 8 headings; none
+where no such folder exists), and the `short` rows of a planner whose main row is `long`."""
 
 from __future__ import annotations
 
@@ -52,3 +52,17 @@ def test_a_suite_without_them_has_no_such_section(tmp_path):
     learned_folder(root, "env1", "pc_dqn", 0, _success(0.3))
     md = T.build(root, T.load_paper(PAPER))["table3.md"]
     assert T.INFO_STATE_TITLE not in md and "information state" not in md
+
+
+def test_a_long_main_row_keeps_the_short_rows_as_a_section_of_their_own(tmp_path):
+    root = tmp_path / "results"
+    for env in ("env1", "env2"):
+        for seed in (0, 1, 2):
+            learned_folder(root, env, "gmm_ig_rl", seed, _success(0.4))
+        learned_folder(root, env, "gmm_ig_rl", 0, _success(0.6), profile="long")
+    md = T.build(root, T.load_paper(PAPER))["table3.md"]
+    main = next(x for x in md.splitlines() if x.startswith("| GMM IG-RL |"))
+    assert "| 60.0 [" in main and "long, seed 0" in main
+    short = next(x for x in md.splitlines() if x.startswith("| GMM IG-RL, `short` |"))
+    assert "| 40.0 [" in short and "short, seeds 0-2" in short
+    assert "the `short` rows (150,000 env steps)" in md

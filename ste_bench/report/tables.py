@@ -250,15 +250,17 @@ class Builder:
 
     # ------------------------------------------------------------------ groups of folders
 
-    def main_group(self, rule: str, env: str, planner: str, variant_ok=None) -> tuple[Folder, ...]:
-        """The folders of a planner's main row (module docstring), lowest seed first; () if none."""
+    def main_group(self, rule: str, env: str, planner: str, variant_ok=None,
+                   profiles: tuple[str, ...] = PROFILE_ORDER) -> tuple[Folder, ...]:
+        """The folders of a planner's main row (module docstring), lowest seed first; () if none.
+        ``profiles``: the profiles to look at, most trained first (one of them: that profile's row)."""
         plain = self.cat.get(rule, env, planner)
         if variant_ok is None and plain is not None and not plain.learned:
             return (plain,)
         ok = variant_ok or (lambda v: v == "default")
         cands = [f for f in self.cat.in_env(rule, env)
                  if f.learned and f.planner == planner and ok(f.trained_variant) and f.trained_env == env]
-        for profile in PROFILE_ORDER:
+        for profile in profiles:
             chosen: dict[int, Folder] = {}
             here = [f for f in cands if f.profile == profile]
             if any(not f.pre_protocol for f in here):  # never pool seeds trained under two protocols
@@ -445,6 +447,17 @@ class Builder:
             main.rows += self.group_rows(b, rule, name, groups, envs, metrics, paper, tests)
         sections = [main]
         x = "Explanatory rows, not in the paper: "
+        # A learned planner whose main row comes from a larger profile keeps its `short` row here.
+        shorts = Section(x + "the `short` rows (150,000 env steps) of the planners whose main row is from a "
+                             "larger profile")
+        for key, name in PAPER_PLANNERS:
+            groups = {env: self.main_group(rule, env, key) for env in envs}
+            if all(not g or g[0].profile == "short" for g in groups.values()):
+                continue
+            short = {env: self.main_group(rule, env, key, profiles=("short",)) for env in envs}
+            if any(short.values()):
+                mains |= {f.rel for g in short.values() for f in g}
+                shorts.rows += self.group_rows(b, rule, f"{name}, `short`", short, envs, metrics, {}, tests)
         floors = Section(x + "reference floors")
         for leaf, name in FLOORS:
             floors.rows += self.single_rows(b, rule, f"{name} (`{leaf}`)", leaf, envs, metrics, True, tests)
@@ -475,7 +488,7 @@ class Builder:
                                                tests)
         beyond, beyond_pairs = self._beyond_section(b, rule, envs, metrics, tests, x)
         info, info_pairs = self._info_state_section(b, rule, envs, metrics, tests, x, mains)
-        sections += [floors, heads, grid, source] + ([former] if former.rows else [])
+        sections += [s for s in (shorts,) if s.rows] + [floors, heads, grid, source] + ([former] if former.rows else [])
         sections += [s for s in (beyond, info) if s.rows]
         fixed = {leaf for leaf, _ in FLOORS} | {f"{k}__h{n}" for k, _ in PAPER_PLANNERS[:2] for n in (8, 16)} \
             | {f"{k}__legacy_grid" for k, _ in PAPER_PLANNERS[:2]} \
