@@ -195,7 +195,7 @@ def _cmd_list(args) -> int:
 
 def _cmd_summary(args) -> int:
     from .report.console import print_summary
-    from .runner.records import MANIFEST_NAME, find_results, load_results, read_manifest
+    from .runner.records import MANIFEST_NAME, check_row_count, find_results, load_results, read_manifest
 
     path = Path(args.dir)
     if not path.exists():
@@ -217,7 +217,9 @@ def _cmd_summary(args) -> int:
         except (KeyError, TypeError, ValueError) as err:
             raise ValueError(f"cannot summarise {d}: its manifest lacks {err}; rerun `ste-bench run` into a "
                              "new --out") from None
-        loaded.append((d, load_results(csv_path, manifest["config"]), radius))  # rows of another folder: refused
+        df = load_results(csv_path, manifest["config"])  # rows of another folder: refused
+        check_row_count(d, manifest, len(df))  # rows the manifest says were written but are gone: refused
+        loaded.append((d, df, radius))
     for i, (d, df, radius) in enumerate(loaded):
         name = f"{df['planner'].iloc[0]} on {df['env'].iloc[0]}" if len(df) else d.name
         if i:
@@ -229,15 +231,17 @@ def _cmd_summary(args) -> int:
 def _cmd_compare(args) -> int:
     from .report.console import print_comparison
     from .report.metrics import paired_comparison
-    from .runner.records import CSV_NAME, load_results, read_manifest
+    from .runner.records import CSV_NAME, check_row_count, load_results, read_manifest
 
     frames, sources = [], []
     for d in (args.a, args.b):
         path = Path(d)
         if not (path / CSV_NAME).is_file():
             raise ValueError(f"{path} has no {CSV_NAME}; give two results folders written by `ste-bench run`")
-        config = (read_manifest(path) or {}).get("config")
+        manifest = read_manifest(path) or {}
+        config = manifest.get("config")
         frames.append(load_results(path, config))
+        check_row_count(path, manifest, len(frames[-1]))
         sources.append((config or {}).get("scenarios"))
     a, b = frames
     # Scenario ids pair episodes only within one draw (the frozen set, or one --seed).

@@ -47,3 +47,21 @@ def test_a_suite_without_them_has_no_such_section(tmp_path):
     free_folder(root, "env1", "infotaxis", _success(0.9), {"n_headings": 4})
     md = T.build(root, T.load_paper(PAPER))["table3.md"]
     assert T.BEYOND_TITLE not in md and "Training-free planners beyond" not in md and "dcee" not in md
+
+
+def test_a_folder_that_lost_rows_is_refused_naming_both_counts(tmp_path, capsys):
+    from ste_bench.cli import main
+
+    root = tmp_path / "results"
+    d = free_folder(root, "env1", "infotaxis", _success(0.9), {"n_headings": 4})
+    other = free_folder(root, "env1", "entrotaxis", _success(0.9), {"n_headings": 4})
+    lines = (d / "episodes.csv").read_text().splitlines(keepends=True)
+    (d / "episodes.csv").write_text("".join(lines[:101]))  # the header and 100 of the 200 rows
+    try:
+        T.build(root, T.load_paper(PAPER))
+        raise AssertionError("a folder that lost rows was used")
+    except ValueError as err:
+        assert "holds 100 rows but its manifest records 200 written" in str(err)
+    assert main(["compare", str(other), str(d)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "rows were lost" in err[0]

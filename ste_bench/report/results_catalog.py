@@ -36,7 +36,7 @@ import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..runner.records import CSV_NAME, MANIFEST_NAME, ResultsError, load_results, read_manifest
+from ..runner.records import CSV_NAME, MANIFEST_NAME, ResultsError, check_row_count, load_results, read_manifest
 from ..sim.mismatch import LEVELS, level_of, model_fields
 
 #: Where each stop rule's folders live under the results root, and the rule itself (None: the env
@@ -182,6 +182,7 @@ def describe(path: Path, rel: str, env: str, rule: str) -> tuple[Folder | None, 
                                "(`ste_bench/sim/mismatch.py`)")
     try:
         df = load_results(path, config)
+        check_row_count(path, manifest, len(df))
     except ResultsError as err:
         return None, Skip(rel, str(err), bad=True)
     if len(df) == 0:

@@ -276,6 +276,33 @@ def find_results(path: str | Path) -> list[Path]:
     return sorted(p.rglob(CSV_NAME))
 
 
+def rows_written(manifest: dict) -> int:
+    """The fewest rows a results folder must hold by its manifest: the rows its runs say they wrote
+    (``n_new``; a run killed before its end under-counts, never over-counts) and, when its last run
+    finished, every scenario that run asked for (``n_requested``)."""
+    runs = [r for r in (manifest.get("runs") or []) if isinstance(r, dict)]
+    wrote = sum(int(r.get("n_new") or 0) for r in runs if isinstance(r.get("n_new") or 0, int))
+    last = runs[-1] if runs else {}
+    asked = int(last.get("n_requested") or 0) if last.get("status") == "complete" else 0
+    return max(wrote, asked)
+
+
+def check_row_count(path: str | Path, manifest: dict | None, n_rows: int) -> None:
+    """Refuse a folder whose episodes.csv holds fewer rows than its manifest says were written
+    (``rows_written``): rows were lost, so its numbers would be wrong without a word.
+
+    Raises:
+        ResultsError: one line naming the folder, both counts and the fix.
+    """
+    if not manifest:
+        return
+    need = rows_written(manifest)
+    if n_rows < need:
+        raise ResultsError(f"{Path(path) / CSV_NAME} holds {n_rows} rows but its manifest records {need} written: "
+                           "rows were lost; restore the file (e.g. `git checkout` it) or rerun the same `ste-bench "
+                           "run` command, which refills the missing scenarios")
+
+
 def load_results(path: str | Path, config: dict | None = None):
     """Load one results folder (or its episodes.csv) into a pandas DataFrame sorted by scenario_id.
 
