@@ -182,12 +182,15 @@ def describe(path: Path, rel: str, env: str, rule: str) -> tuple[Folder | None, 
                                "(`ste_bench/sim/mismatch.py`)")
     try:
         df = load_results(path, config)
-        check_row_count(path, manifest, len(df))
     except ResultsError as err:
         return None, Skip(rel, str(err), bad=True)
     if len(df) == 0:
         return None, Skip(rel, f"its {path / CSV_NAME} holds the header but no rows (a run that wrote nothing, "
                                "or an emptied file); rerun the evaluation or move the folder away", bad=True)
+    try:
+        check_row_count(path, manifest, len(df))
+    except ResultsError as err:
+        return None, Skip(rel, str(err), bad=True)
     pconf = planner.get("config") or {}
     ckpt = pconf.get("checkpoint") if isinstance(pconf, dict) else None
     learned = isinstance(ckpt, dict)

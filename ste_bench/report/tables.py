@@ -452,7 +452,7 @@ class Builder:
                              "larger profile")
         for key, name in PAPER_PLANNERS:
             groups = {env: self.main_group(rule, env, key) for env in envs}
-            if all(not g or g[0].profile == "short" for g in groups.values()):
+            if all(not g or not g[0].learned or g[0].profile == "short" for g in groups.values()):
                 continue
             short = {env: self.main_group(rule, env, key, profiles=("short",)) for env in envs}
             if any(short.values()):
