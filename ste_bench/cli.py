@@ -147,7 +147,7 @@ def _cmd_train(args) -> int:
     print(f"{args.agent} ({m.get('variant')}) on {env.name}, profile {profile.name}, seed {args.seed} -> {directory}\n"
           f"  env steps {m.get('env_steps')}, gradient steps {m.get('grad_steps')}, episodes {m.get('episodes')}, "
           f"wall {m.get('wall_time_s')} s ({m.get('env_steps_per_s')} env steps/s)\n"
-          f"  evaluate: ste-bench run --agent {args.agent} --env {env.name} --checkpoint {directory}")
+          f"  evaluate: ste-bench run --agent {args.agent} --env {args.env} --checkpoint {directory}")
     return 0
 
 

@@ -15,6 +15,7 @@ def test_train_then_run_with_checkpoint(tmp_path, capsys):
     assert (directory / "model.zip").exists()
     printed = capsys.readouterr().out
     assert "env steps 400" in printed and "--checkpoint" in printed
+    assert "evaluate: ste-bench run --agent cig_rl --env 1 --checkpoint" in printed  # the --env as given: run takes it
     assert main(["run", "--agent", "cig_rl", "--env", "1", "--episodes", "2", "--checkpoint", str(directory),
                  "--out", str(out), "--no-progress", "--env-set", "max_steps=10"]) == 0
     run_dir = out / "env1" / "cig_rl__smoke"  # results say which profile produced them
