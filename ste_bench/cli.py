@@ -283,7 +283,8 @@ def _checkpoint_config(args, env, config: dict) -> tuple[dict, str | None, EnvSp
 
     bound = bind_checkpoint(str(given), env.name, allow_other_env=args.allow_other_env,  # refuses another env's
                             allow_incomplete=args.allow_incomplete)
-    return bound.planner_config(config), bound.label, bound.evaluation_env(env)
+    explicit = any(item.partition("=")[0].strip() == "boundary" for item in getattr(args, "env_set", None) or [])
+    return bound.planner_config(config), bound.label, bound.evaluation_env(env, explicit=explicit)
 
 
 def _one_scenario(env, scenario_id: int, seed: int | None):

@@ -144,3 +144,7 @@ def test_a_checkpoint_is_scored_under_the_rule_it_was_trained_with():
     with pytest.raises(CheckpointError, match="trained under the 'suite' boundary rule") as info:
         _binding(None).evaluation_env(SMALL.replace(boundary="clip"))
     assert "\n" not in str(info.value)
+    # The suite's rule asked for explicitly (--env-set boundary=suite) on a clip-trained model: refused too.
+    with pytest.raises(CheckpointError, match="scoring it under 'suite' is refused"):
+        clip.evaluation_env(SMALL, explicit=True)
+    assert clip.evaluation_env(SMALL.replace(boundary="clip"), explicit=True) == SMALL.replace(boundary="clip")

@@ -107,18 +107,20 @@ class CheckpointBinding:
         """The boundary rule the model was trained under (``env_rules.trained_boundary``)."""
         return trained_boundary(self.manifest)
 
-    def evaluation_env(self, env: EnvSpec) -> EnvSpec:
+    def evaluation_env(self, env: EnvSpec, explicit: bool = False) -> EnvSpec:
         """``env`` under the boundary rule this model was trained with: no planner is scored under a
         rule it was not trained with (``env_rules``).  An env left at the suite's rule takes the
-        training's; an env that asks for another rule explicitly (``--env-set boundary=...``) is refused.
+        training's; an env that asks for another rule explicitly (``--env-set boundary=...``, then
+        ``explicit``; the suite's own rule too) is refused.
 
         Raises:
-            CheckpointError: ``env.boundary`` is neither the suite's default nor the training's rule.
+            CheckpointError: ``env.boundary`` is not the training's rule and was asked for (``explicit``
+                or not the suite's default).
         """
         trained = self.boundary
         if env.boundary == trained:
             return env
-        if env.boundary != "suite":
+        if explicit or env.boundary != "suite":
             raise CheckpointError(f"{self.directory} was trained under the {trained!r} boundary rule; scoring it "
                                   f"under {env.boundary!r} is refused (drop --env-set boundary={env.boundary}, or "
                                   f"train a model under that rule)")
