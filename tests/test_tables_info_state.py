@@ -66,3 +66,21 @@ def test_a_long_main_row_keeps_the_short_rows_as_a_section_of_their_own(tmp_path
     short = next(x for x in md.splitlines() if x.startswith("| GMM IG-RL, `short` |"))
     assert "| 40.0 [" in short and "short, seeds 0-2" in short
     assert "the `short` rows (150,000 env steps)" in md
+
+
+def test_a_snapshot_row_says_it_is_the_best_on_validation(tmp_path):
+    import json
+
+    root = tmp_path / "results"
+    d = learned_folder(root, "env1", "pc_dqn", 0, _success(0.95), variant="info_obs")
+    snap = d.with_name("pc_dqn__info_obs-short-step50000")
+    d.rename(snap)
+    learned_folder(root, "env1", "pc_dqn", 0, _success(0.9), variant="info_obs")  # the final model's row
+    m = json.loads((snap / "manifest.json").read_text())
+    m["config"]["variant"] = "info_obs-short-step50000"
+    m["config"]["planner"]["config"]["checkpoint"].update(env_steps=50_000, snapshot=True)
+    (snap / "manifest.json").write_text(json.dumps(m))
+    rows = (snap / "episodes.csv").read_text().replace(",info_obs-short,", ",info_obs-short-step50000,")
+    (snap / "episodes.csv").write_text(rows)
+    md = T.build(root, T.load_paper(PAPER))["table3.md"]
+    assert "the snapshot at 50,000 env steps (best on validation" in md

@@ -647,8 +647,11 @@ class Builder:
             where = ("on the env it is scored on" if all(x.trained_env == x.env for x in present)
                      else "on " + ", ".join(sorted({str(x.trained_env) for x in present})))
             what = _what_variant_is(f.trained_variant)
+            ckpt = f.planner_config.get("checkpoint") or {}
+            model = (f", the snapshot at {ckpt.get('env_steps'):,} env steps (best on validation: the training "
+                     "folder's curve.csv)" if ckpt.get("snapshot") else "")
             return (f"`{leaf}`: {f.planner} trained as variant `{f.trained_variant}`{what} "
-                    f"({f.profile}, seed {f.seed}, {where}), evaluated with {how}")
+                    f"({f.profile}, seed {f.seed}, {where}){model}, evaluated with {how}")
         base = next((m for env in envs if (m := self.cat.get(rule, env, f.planner)) is not None), None)
         diff = {k: v for k, v in f.planner_config.items() if base is None or base.planner_config.get(k) != v}
         return f"`{leaf}`: {f.planner} with " + (", ".join(f"{k} = {v}" for k, v in sorted(diff.items()))
