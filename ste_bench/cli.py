@@ -376,16 +376,35 @@ def _cmd_audit(args) -> int:
 
     env = load_env(args.env)
     overrides = parse_config(args.set, "--set", dotted=True)
+    outputs = [Path(p) for p in (args.markdown, args.json) if p]
+    _check_outputs(outputs)  # before the audit runs: a bad --json is refused without writing --markdown
     result = audit(args.agent, env, variant=args.variant, profile=args.profile, seed=args.seed,
                    episodes=args.episodes, checkpoint=args.checkpoint, progress=not args.no_progress,
                    overrides=overrides)
     text = to_markdown(result)
     print(text, end="")
+    from .provenance import write_text_atomic
+
     if args.markdown:
-        Path(args.markdown).write_text(text)
+        write_text_atomic(args.markdown, text)
     if args.json:
-        Path(args.json).write_text(json.dumps(to_dict(result), indent=1) + "\n")
+        write_text_atomic(args.json, json.dumps(to_dict(result), indent=1) + "\n")
     return 0
+
+
+def _check_outputs(paths: list[Path]) -> None:
+    """Refuse output files that could not all be written, before any is: two options naming one file,
+    a folder that does not exist, or a path that is a folder."""
+    seen = set()
+    for p in paths:
+        key = p.resolve()
+        if key in seen:
+            raise ValueError(f"{p} is given for two outputs; give each output its own file")
+        seen.add(key)
+        if p.is_dir():
+            raise ValueError(f"{p} is a folder; give a file path for the output")
+        if not p.parent.is_dir():
+            raise ValueError(f"the folder of {p} does not exist; create it or give another path")
 
 
 def build_parser() -> argparse.ArgumentParser:

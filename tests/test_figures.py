@@ -230,3 +230,21 @@ def test_the_robustness_figure_draws_each_folder_with_mismatch_rows(tmp_path):
     fig = F.fig_robustness(fixture, tmp_path)
     assert _is_png(tmp_path / "robustness_sr.png") and (tmp_path / "robustness_sr.pdf").is_file()
     assert "Drawn: infotaxis, random_heading." in fig.caption  # entrotaxis's folder is another level's
+
+
+def test_a_figure_that_fails_to_write_leaves_the_old_file_whole(tmp_path, monkeypatch):
+    from ste_bench.report import _mpl
+
+    out = tmp_path / "fig.png"
+    out.write_bytes(b"the old figure")
+    plt = _mpl.pyplot()
+    fig = plt.figure()
+
+    def full_disk(path, **kwargs):
+        open(path, "wb").write(b"half a fig")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(fig, "savefig", full_disk)
+    with pytest.raises(OSError):
+        _mpl.save(fig, out)
+    assert out.read_bytes() == b"the old figure" and [p.name for p in tmp_path.iterdir()] == ["fig.png"]

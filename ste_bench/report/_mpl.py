@@ -7,6 +7,7 @@ creation date in the PDF, so regenerating a figure from the same data gives the 
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 #: Suffixes ``save`` writes.
@@ -39,11 +40,19 @@ def check_suffix(path: str | Path) -> Path:
 
 
 def _write(fig, p: Path) -> None:
+    """Write ``fig`` to a temporary file beside ``p``, then rename it: a full disk or a kill leaves the
+    old ``p`` whole, never a truncated figure."""
     p.parent.mkdir(parents=True, exist_ok=True)
-    if p.suffix.lower() == ".pdf":
-        fig.savefig(p, metadata={"CreationDate": None, "ModDate": None})
-    else:
-        fig.savefig(p, dpi=PNG_DPI, metadata={"Software": None})
+    tmp = p.with_name(f".{p.name}.tmp{p.suffix}")
+    try:
+        if p.suffix.lower() == ".pdf":
+            fig.savefig(tmp, format="pdf", metadata={"CreationDate": None, "ModDate": None})
+        else:
+            fig.savefig(tmp, format="png", dpi=PNG_DPI, metadata={"Software": None})
+        os.replace(tmp, p)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def save(fig, path: str | Path) -> Path:

@@ -108,3 +108,15 @@ def test_a_set_value_of_the_wrong_type_is_one_line_naming_the_field(item, needle
     assert main(["audit", "--agent", "pc_dqn", "--env", "1", "--episodes", "1", "--no-progress", "--set", item]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0] and "internal error" not in err[0], err
+
+
+def test_audit_outputs_are_checked_before_the_audit_and_written_whole(tmp_path, capsys):
+    ok = tmp_path / "ok.md"
+    ok.write_text("the previous audit\n")
+    for extra, needle in ((["--json", str(tmp_path / "nodir" / "x.json")], "does not exist"),
+                          (["--json", str(ok)], "given for two outputs"), (["--json", str(tmp_path)], "is a folder")):
+        assert main(["audit", "--agent", "pc_dqn", "--env", "1", "--episodes", "1", "--no-progress",
+                     "--markdown", str(ok), *extra]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0], err
+        assert ok.read_text() == "the previous audit\n"  # nothing written
