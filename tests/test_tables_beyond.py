@@ -65,3 +65,18 @@ def test_a_folder_that_lost_rows_is_refused_naming_both_counts(tmp_path, capsys)
     assert main(["compare", str(other), str(d)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "rows were lost" in err[0]
+
+
+def test_folders_where_the_tables_do_not_read_are_named(tmp_path):
+    import shutil
+
+    root = tmp_path / "results"
+    free_folder(root, "env1", "infotaxis", _success(0.9), {"n_headings": 4})
+    src = free_folder(tmp_path / "elsewhere", "env1", "infotaxis", _success(0.9), {"n_headings": 4})
+    for rel in ("robustness/bogus/env1/infotaxis", "robustness/mild/env9/infotaxis", "robustness/mild/infotaxis",
+                "stop_1m/infotaxis"):
+        shutil.copytree(src, root / rel)
+    readme = T.build(root, T.load_paper(PAPER))["README.md"]
+    for rel in ("robustness/bogus/env1/infotaxis", "robustness/mild/env9/infotaxis", "robustness/mild/infotaxis",
+                "stop_1m/infotaxis"):
+        assert f"`{rel}`: skipped" in readme and "not where the tables read results" in readme, rel

@@ -293,4 +293,31 @@ def scan(root: str | Path, envs: tuple[str, ...], rules: tuple[str, ...] = tuple
                     else:
                         cat.skipped.append(skipped)
             cat.folders[(rule, env)] = found
+    if set(rules) == set(RULES):
+        _name_misplaced(cat, root, envs)
     return cat
+
+
+def _name_misplaced(cat: Catalog, root: Path, envs: tuple[str, ...]) -> None:
+    """Name (as skipped, not bad) every results folder under the rule subfolders (``stop_1m/``,
+    ``robustness/``) that is not at a place the tables read: an unknown level, an env not read, a
+    folder one level too high or too deep."""
+    from ..runner.records import find_results
+
+    read = {root / (RULES[r]["subdir"] or ".") / env for r in RULES for env in envs}
+    for top in sorted({RULES[r]["subdir"].split("/")[0] for r in RULES if RULES[r]["subdir"]}):
+        base = root / top
+        if base.is_symlink() or not base.exists():
+            continue
+        if not base.is_dir():
+            cat.skip(top, "it is a file where the tables expect a folder of results; move it away")
+            continue
+        for csv_path in find_results(base):
+            folder = csv_path.parent
+            if folder.parent in read:
+                continue
+            levels = ", ".join(lv for lv in LEVELS if lv != "none")
+            cat.skip(folder.relative_to(root).as_posix(),
+                     "it is not where the tables read results (`<env>/<folder>`, `stop_1m/<env>/<folder>`, "
+                     f"`robustness/<level>/<env>/<folder>`; levels {levels}; envs {', '.join(envs)}): move it "
+                     "there or out of the results root")
