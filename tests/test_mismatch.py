@@ -114,7 +114,9 @@ def test_the_toml_tables_and_env_set_take_the_model_fields():
 
 
 @pytest.mark.parametrize("item, message", [
-    ("mismatch_D=-1", r"mismatch_D=-1: must be a relative error, a finite number in \(-1, inf\)"),
+    ("mismatch_D=-1", r"mismatch_D=-1: must be a relative error, a finite number in \(-1, 100\]"),
+    ("mismatch_D=1e308", r"mismatch_D=1e\+?308: must be a relative error, a finite number in \(-1, 100\]"),
+    ("mismatch_V=1e300", r"mismatch_V=1e\+?300: must be a relative error, a finite number in \[-1, 100\]"),
     ("mismatch_tau=nan", r"mismatch_tau=nan: must be a relative error"),
     ("mismatch_chi_deg=270", r"mismatch_chi_deg=270: must be an angle error in degrees, a finite number in "
                              r"\[-180, 180\]"),

@@ -20,8 +20,9 @@ naming the field, the value and what is expected:
 * ``start`` / ``source`` are None or a finite (x, y) pair inside the area;
 * ``name`` is a safe path component (``ste_bench.names.check_name``): results go to ``OUT/<name>/...``;
 * the model-mismatch fields (``MODEL_FIELDS``, ``sim/mismatch.py``): relative errors ``mismatch_D``,
-  ``mismatch_tau`` > -1 and ``mismatch_V`` >= -1 (below 1 in magnitude with ``mismatch_draw =
-  "uniform"``), ``mismatch_chi_deg`` within [-180, 180], ``mismatch_draw`` one of ``MISMATCH_DRAWS``,
+  ``mismatch_tau`` > -1 and ``mismatch_V`` >= -1, at most ``MAX_RELATIVE_ERROR`` = 100 (below 1 in
+  magnitude with ``mismatch_draw = "uniform"``), ``mismatch_chi_deg`` within [-180, 180], ``mismatch_draw``
+  one of ``MISMATCH_DRAWS``,
   ``meander_std_deg`` within [0, 180] and ``meander_corr_steps`` > 0.
 
 * ``boundary`` (``[episode] boundary``) one of ``BOUNDARY_RULES``: "suite" (default) or "clip".
@@ -60,6 +61,9 @@ RULE_FIELDS = {"boundary": "suite"}
 #: from [-|e|, +|e|] on the scenario's own seed branch.
 MISMATCH_DRAWS = ("fixed", "uniform")
 #: The model-mismatch fields and their defaults (no mismatch): omitted from ``to_dict`` at these values.
+#: The largest fixed relative model error (a factor of 101): far beyond any plausible model error, and
+#: small enough that the assumed plume's arithmetic stays finite (1e300 would overflow it).
+MAX_RELATIVE_ERROR = 100.0
 MODEL_FIELDS = {"mismatch_D": 0.0, "mismatch_tau": 0.0, "mismatch_V": 0.0, "mismatch_chi_deg": 0.0,
                 "mismatch_draw": "fixed", "meander_std_deg": 0.0, "meander_corr_steps": 20.0}
 
@@ -210,10 +214,11 @@ class EnvSpec:
         if not (isinstance(draw, str) and draw in MISMATCH_DRAWS):
             raise EnvSpecError(w, "mismatch_draw", draw, f"must be one of {', '.join(MISMATCH_DRAWS)}")
         uniform = draw == "uniform"
+        big = MAX_RELATIVE_ERROR
         rules = {  # field: (low, low allowed, high, high allowed, what it means)
-            "mismatch_D": (-1.0, False, 1.0 if uniform else math.inf, False, "a relative error"),
-            "mismatch_tau": (-1.0, False, 1.0 if uniform else math.inf, False, "a relative error"),
-            "mismatch_V": (-1.0, True, 1.0 if uniform else math.inf, uniform, "a relative error"),
+            "mismatch_D": (-1.0, False, 1.0 if uniform else big, not uniform, "a relative error"),
+            "mismatch_tau": (-1.0, False, 1.0 if uniform else big, not uniform, "a relative error"),
+            "mismatch_V": (-1.0, True, 1.0 if uniform else big, True, "a relative error"),
             "mismatch_chi_deg": (-180.0, True, 180.0, True, "an angle error in degrees"),
             "meander_std_deg": (0.0, True, 180.0, True, "a standard deviation in degrees"),
             "meander_corr_steps": (0.0, False, math.inf, False, "a correlation time in steps"),
