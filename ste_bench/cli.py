@@ -407,6 +407,17 @@ def _check_outputs(paths: list[Path]) -> None:
             raise ValueError(f"the folder of {p} does not exist; create it or give another path")
 
 
+#: Commands that write nothing to resume from: an interrupted one simply starts over.
+NOT_RESUMABLE = {"audit", "plot-episode", "summary", "compare", "list", "tables", "figures"}
+
+
+def _after_stop(args) -> str:
+    """What to do after an interrupted command: rerun to resume, or rerun from the start."""
+    if getattr(args, "command", None) in NOT_RESUMABLE:
+        return f"`{args.command}` keeps nothing to resume from: rerun it to start over"
+    return "rerun the same command to resume"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="ste-bench", description="Benchmark source term estimation planners.")
     p.add_argument("--debug", action="store_true",
@@ -604,10 +615,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"ste-bench: {err}", file=sys.stderr)
         return EXIT_TERMINATED if err.how.startswith("terminated") else EXIT_INTERRUPTED
     except Terminated:
-        print("ste-bench: terminated (SIGTERM); rerun the same command to resume", file=sys.stderr)
+        print(f"ste-bench: terminated (SIGTERM); {_after_stop(args)}", file=sys.stderr)
         return EXIT_TERMINATED
     except KeyboardInterrupt:
-        print("ste-bench: interrupted; rerun the same command to resume", file=sys.stderr)
+        print(f"ste-bench: interrupted; {_after_stop(args)}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:
         _silence_stdout()

@@ -120,3 +120,15 @@ def test_audit_outputs_are_checked_before_the_audit_and_written_whole(tmp_path, 
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and needle in err[0], err
         assert ok.read_text() == "the previous audit\n"  # nothing written
+
+
+def test_an_interrupted_audit_says_to_start_over_not_to_resume(monkeypatch, capsys):
+    import ste_bench.audit as audit_module
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(audit_module, "audit", interrupted)
+    assert main(["audit", "--agent", "pc_dqn", "--env", "1", "--episodes", "1", "--no-progress"]) != 0
+    err = capsys.readouterr().err
+    assert "keeps nothing to resume from: rerun it to start over" in err and "to resume" not in err.split(";")[-1]
