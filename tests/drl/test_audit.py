@@ -131,4 +131,4 @@ def test_an_interrupted_audit_says_to_start_over_not_to_resume(monkeypatch, caps
     monkeypatch.setattr(audit_module, "audit", interrupted)
     assert main(["audit", "--agent", "pc_dqn", "--env", "1", "--episodes", "1", "--no-progress"]) != 0
     err = capsys.readouterr().err
-    assert "keeps nothing to resume from: rerun it to start over" in err and "to resume" not in err.split(";")[-1]
+    assert "keeps nothing to resume from: rerun it to start over" in err and "rerun the same command" not in err
