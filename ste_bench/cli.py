@@ -224,8 +224,21 @@ def _cmd_summary(args) -> int:
         name = f"{df['planner'].iloc[0]} on {df['env'].iloc[0]}" if len(df) else d.name
         if i:
             print()
-        print_summary(df, radius, f"{name} -> {d}")
+        print_summary(df, radius, f"{name} -> {d}" + _mismatch_line(read_manifest(d)))
     return 0
+
+
+def _mismatch_line(manifest: dict | None) -> str:
+    """The header line that names a results folder's model mismatch (empty when it has none)."""
+    from .sim.mismatch import MODEL_FIELDS, level_of, model_fields
+
+    spec = (((manifest or {}).get("config") or {}).get("env") or {}).get("spec") or {}
+    if not isinstance(spec, dict) or model_fields(spec) == dict(MODEL_FIELDS):
+        return ""
+    fields = {k: v for k, v in model_fields(spec).items() if v != MODEL_FIELDS[k]}
+    level = level_of(spec)
+    named = f"the level {level!r}" if level else "not one of the levels"
+    return (f"\n  model mismatch ({named}): " + ", ".join(f"{k} = {v}" for k, v in fields.items()))
 
 
 def _cmd_compare(args) -> int:
@@ -256,6 +269,10 @@ def _cmd_compare(args) -> int:
     if c.n_shared == 0:
         raise ValueError("the two folders share no scenario ids; run both on the same frozen set or --seed")
     print_comparison(c, a, b, args.a, args.b)
+    for label, path in (("A", args.a), ("B", args.b)):
+        line = _mismatch_line(read_manifest(Path(path)))
+        if line:
+            print(f"{label} ({path}): {line.strip()}")
     return 0
 
 

@@ -188,3 +188,18 @@ def test_the_real_twins_carry_the_calibrated_scale():
         assert env == env.replace(**M.scaled_pattern(best)), name
     with pytest.raises(ValueError, match=r"scale 2.0 must lie in \[0, 2\)"):
         M.scaled_pattern(2.0)
+
+
+def test_summary_and_compare_say_a_folder_has_a_model_mismatch(capsys):
+    from pathlib import Path
+
+    from ste_bench.cli import main
+
+    root = Path(__file__).resolve().parent.parent / "results" / "robustness" / "strong" / "env1"
+    if not (root / "infotaxis").is_dir():
+        pytest.skip("no committed robustness folder")
+    assert main(["summary", str(root / "infotaxis")]) == 0
+    assert "model mismatch (the level 'strong'): mismatch_D = 0.5" in capsys.readouterr().out
+    assert main(["compare", str(root / "infotaxis"), str(root / "infotaxis")]) == 0
+    out = capsys.readouterr().out
+    assert out.count("model mismatch (the level 'strong')") == 2
