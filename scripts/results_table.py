@@ -130,7 +130,7 @@ class Results:
         return self._dfs[d]
 
     def pre_protocol(self, env: str, folder: str) -> bool:
-        """True for a learned folder whose checkpoint was trained before issue 22's protocol (its agent
+        """True for a learned folder whose checkpoint was trained before the training protocol (its agent
         config names no ``env_rules``: ``results_catalog.Folder.pre_protocol``)."""
         path = self.root / env / folder / "manifest.json"
         if not path.is_file():
@@ -228,7 +228,7 @@ def table3(res: Results, paper: dict) -> str:
             else:
                 sr = M.pooled_success_rate(success).format(scale=100, digits=1)
             if profile is not None and folders:
-                old = " (trained before issue 22's protocol)" if res.pre_protocol(env, folders[0]) else ""
+                old = " (trained before the training protocol)" if res.pre_protocol(env, folders[0]) else ""
                 training[env] = f"`{profile}`, {_seeds_text(sorted(map(_seed_of, folders)))}{old}"
             p = paper["table3"].get(env, {}).get(key, {}).get("sr", "-") if key else "-"
             cells += [sr, str(p)]

@@ -133,7 +133,7 @@ def test_a_main_row_never_pools_seeds_trained_under_two_protocols(tmp_path):
     cig = next(x for x in t3.splitlines() if x.startswith("| CIG-RL |"))
     assert "short, seed 1" in cig and "seeds 0-1" not in cig
     assert "| `cig_rl__short` |" in t3  # seed 0, trained before, is an explanatory row now
-    note = next(x for x in t3.splitlines() if "trained before issue 22's protocol" in x)
+    note = next(x for x in t3.splitlines() if "trained before the training protocol" in x)
     assert "`env1/" not in note and "`env2/cig_rl__short`" in note
 
 

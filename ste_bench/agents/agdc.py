@@ -67,7 +67,8 @@ no border penalty); the other is noted where it differs (4 axis moves, 700 parti
       the position is clipped at the edge and the move counts, in training and in evaluation (the
       checkpoint is scored under the rule it trained with); such a move costs what every step costs
       (Shi's -1; Shi's reward replaces the env's -5).  With the heading mask (Exploration) the agent
-      never makes one.  Checkpoints trained before issue 22 trained under the refusal (the agent stays, senses again,
+      never makes one.  Checkpoints trained before the training protocol trained under the refusal
+      (the agent stays, senses again,
       gets the penalty) and are scored under ``out_of_area`` (the episode ends as a failure).
       ``shi_env`` is Shi's agent as its code has it: the same clip rule without the mask (a heading
       that gets clipped may be chosen) and epsilon over 10 % of the run.
@@ -75,12 +76,12 @@ no border penalty); the other is noted where it differs (4 axis moves, 700 parti
       is ours (``shi_env`` measures what it changes).
 * **Exploration**
     - **Public**: random exploration (the CIG-RL paper, Sec. I-II); the schedule is not public.
-    - **Ours** (issue 22's protocol, ``common/dqn.py``): SB3's DQN with uniform random actions for the
+    - **Ours** (the training protocol, ``common/dqn.py``): SB3's DQN with uniform random actions for the
       profile's warm-up (``learning_starts``, 5,000 env steps at ``short``), then epsilon linear from
       1.0 to 0.05 over the first 50,000 env steps (``exploration_steps``, the same at every profile: a
       third of ``short``, about 170 episodes), 0.05 after; every exploratory and greedy action is drawn
       only from the headings that stay inside (``mask_infeasible``, ``common/masking.py``); greedy
-      (masked) in evaluation, where the detector still stops.  Checkpoints trained before issue 22
+      (masked) in evaluation, where the detector still stops.  Checkpoints trained before the training protocol
       decayed epsilon over 10 % of the run (15,000 steps at ``short``) without a mask
       (``LEGACY_WHEN_ABSENT``).
     - **Why**: as PC-DQN's: the schedule is unknown.

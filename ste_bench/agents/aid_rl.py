@@ -29,7 +29,7 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
     - **Ours**: the shared CIG-RL extrinsic reward (``common/rewards.py``, ``aligned_shared_reward``,
       as PC-DQN: 30 I(p_{t+1}) minus the variance-weighted distance, +10 on a successful convergence,
       -5 for a move out of the area; ``mi_x<k>`` weights I by k, ``mi_x1`` is Eq. 19 as written, the
-      default before issue 22) plus the drive (``HighReadingDrive``): ``drive`` = 0.5 on each step
+      default before the training protocol) plus the drive (``HighReadingDrive``): ``drive`` = 0.5 on each step
       whose reading exceeds every earlier reading of the episode.  ``drive_<x>`` varies it,
       ``no_drive`` removes it.
     - **Why**: the shared reward, the paper's being unknown, so the learned baselines differ in method.
@@ -38,7 +38,7 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
       spurious noisy spike exactly as the CIG-RL paper says AID-RL does.  0.5 is of the size of one
       step of the shared reward (0.2-0.9 for the weighted distance term, 0.05-0.10 nats for I), so it
       shapes the policy, and well below the +10 of a success, so it never outweighs finishing.
-    - **Audit** (docs/learned_planners.md, section 3; issue 22, item 3): with I at weight 1 this
+    - **Audit** (docs/learned_planners.md, section 3): with I at weight 1 this
       reward pays ``head_to_estimate`` more than Infotaxis (discounted, env1 -30.2 [-37.2, -23.6],
       env2 -27.4 [-33.1, -21.9]); the drive does not change the order.  The reward is not public, so
       the weight of I is open: at 10 they do not separate (env1 -3.8 [-16.0, +7.6], env2 +4.8
@@ -59,7 +59,7 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
       the position is clipped at the edge and the move counts, in training and in evaluation (the
       checkpoint is scored under the rule it trained with); the training env pays the agent's
       boundary penalty (-5) on such a move.  With the heading mask (Exploration) the agent never makes one.
-      Checkpoints trained before issue 22 trained under the refusal (the agent stays, senses again,
+      Checkpoints trained before the training protocol trained under the refusal (the agent stays, senses again,
       gets the penalty) and are scored under ``out_of_area`` (the episode ends as a failure).
       Entrotaxis's exploratory actions exclude such moves already; the mask covers the greedy ones.
     - **Why**: as PC-DQN's (``pc_dqn.py``): one rule for training and evaluation, the public codes'.
@@ -68,7 +68,7 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
     - **Ours** (``EntrotaxisDQN``, SB3's DQN changed only in how an exploratory action is chosen):
       where SB3 takes a uniform random action (every warm-up step, 5,000 env steps at ``short``, and
       afterwards with probability epsilon, 1 -> 0.05 over the first 50,000 env steps at every profile,
-      issue 22's protocol; 10 % of the run for checkpoints trained before), AID-RL takes the Entrotaxis
+      the training protocol; 10 % of the run for checkpoints trained before), AID-RL takes the Entrotaxis
       action: the heading whose next reading has the largest predictive entropy H(Z) under the belief
       (Hutchinson et al. 2018), from the suite's Entrotaxis planner (``baselines/entrotaxis.py``: H(Z)
       on the decision's reading grid, ``belief/information.py``; the candidate rule of
@@ -100,7 +100,7 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
 
 Variants: ``default``; ``info_obs`` (the information state above); ``uniform_explore`` (SB3's random
 exploration); ``no_drive``; ``drive_<x>``; ``mi_x<k>`` (I weighted k in place of 30; ``mi_x1`` is the
-default before issue 22); ``headings_<n>``; composable with ``+``.
+default before the training protocol); ``headings_<n>``; composable with ``+``.
 """
 
 from __future__ import annotations

@@ -48,7 +48,7 @@ aspect: what the sources do (**Public**), what this code does (**Ours**), and **
       upper bound counts an overlap twice.  Bias: the warm-started EM may still be converging, so part
       of a step's gain can be EM progress; the terms telescope to H(g_0) - H(g_T) over an episode, so
       the lag moves reward between steps rather than adding to it.
-    - **Audit** (docs/learned_planners.md, section 3; issue 22, item 3): with the gain at weight 1
+    - **Audit** (docs/learned_planners.md, section 3): with the gain at weight 1
       ``head_to_estimate`` out-scores Infotaxis (discounted, env1 -6.0 [-8.5, -3.1], env2 -5.3
       [-8.3, -2.3]); at weight 10, a reading the sources leave open (they publish no formula and no
       weight), Infotaxis out-scores it (env1 +18.7 [+7.4, +31.0], env2 +29.3 [+17.9, +40.7]) and it
@@ -70,18 +70,18 @@ aspect: what the sources do (**Public**), what this code does (**Ours**), and **
       the position is clipped at the edge and the move counts, in training and in evaluation (the
       checkpoint is scored under the rule it trained with); the training env pays the agent's
       boundary penalty (-5) on such a move.  With the heading mask (Exploration) the agent never makes one.
-      Checkpoints trained before issue 22 trained under the refusal (the agent stays, senses again,
+      Checkpoints trained before the training protocol trained under the refusal (the agent stays, senses again,
       gets the penalty) and are scored under ``out_of_area`` (the episode ends as a failure).
     - **Why**: as PC-DQN's (``pc_dqn.py``): one rule for training and evaluation, the public codes'.
 * **Exploration**
     - **Public**: not public; the CIG-RL paper (Sec. II) says it relies "primarily on uncertainty
       reduction without an effective exploration".
-    - **Ours** (issue 22's protocol, ``common/dqn.py``): SB3's DQN with uniform random actions for the
+    - **Ours** (the training protocol, ``common/dqn.py``): SB3's DQN with uniform random actions for the
       profile's warm-up (``learning_starts``, 5,000 env steps at ``short``), then epsilon linear from
       1.0 to 0.05 over the first 50,000 env steps (``exploration_steps``, the same at every profile: a
       third of ``short``, about 170 episodes), 0.05 after; every exploratory and greedy action is drawn
       only from the headings that stay inside (``mask_infeasible``, ``common/masking.py``); greedy
-      (masked) in evaluation.  Checkpoints trained before issue 22 decayed epsilon over 10 % of the run
+      (masked) in evaluation.  Checkpoints trained before the training protocol decayed epsilon over 10 % of the run
       (15,000 steps at ``short``) without a mask (``LEGACY_WHEN_ABSENT``).
     - **Why**: as PC-DQN's; the information-gain reward, not the exploration, is the method.
 * **Learner**: stable-baselines3's DQN with PC-DQN's settings (``common/dqn.py``): FC 256 -> 64 (the
@@ -109,7 +109,7 @@ Variants: ``default``; ``info_obs`` (the information state above); ``mi`` (the e
 reward on this DQN); ``variance_adaptive`` (CIG-RL's weight 1/sqrt(max(tr Cov_n, 0.01)) on d: the one
 difference Sec. IV-C names); ``info_only`` (10 IG_t alone); ``gmm_xy`` (GMM over (x, y));
 ``headings_<n>``; ``components_<n>`` (L); ``ig_x<k>`` (IG_t times k in place of 10; ``ig_x1`` is the
-default before issue 22); composable with ``+``.
+default before the training protocol); composable with ``+``.
 """
 
 from __future__ import annotations
@@ -121,7 +121,7 @@ from .common.encoders import GMM_DIMS, BeliefEncoder, GMMBeliefEncoder, GMMFeatu
 from .common.rewards import RewardConfig
 
 #: The weight of the GMM information gain against the distance term: the reading the audit aligns
-#: (module docstring, Reward).  Weight 1, the default until issue 22, is the variant ``ig_x1``.
+#: (module docstring, Reward).  Weight 1, the default until the training protocol, is the variant ``ig_x1``.
 INFORMATION_WEIGHT = 10.0
 
 

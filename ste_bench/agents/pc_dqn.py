@@ -34,12 +34,12 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
       ``aligned_shared_reward``): 30 I(p_{t+1}) minus the variance-weighted distance to the estimate,
       +10 on a successful convergence, -5 for a move out of the area (Boundary rule).
       ``info_only`` drops the distance term; ``mi_x<k>`` weights I by k (``mi_x1``: Eq. 19 as
-      written, the default before issue 22).
+      written, the default before the training protocol).
     - **Why**: one shared reward makes the Table III comparison one of methods (belief features,
       learner, exploration) rather than of rewards; its information term is what information-driven
       DRL planners reward, and its distance term, with the success bonus, is the step cost that ends
       the search.
-    - **Audit** (docs/learned_planners.md, section 3; issue 22, item 3): with I at weight 1 this
+    - **Audit** (docs/learned_planners.md, section 3): with I at weight 1 this
       reward pays ``head_to_estimate`` more than Infotaxis (discounted, env1 -31.1 [-37.9, -24.7],
       env2 -28.3 [-34.0, -22.9]).  PC-DQN's reward is not public, so the weight of I is a reading the
       source leaves open; at 10 they do not separate (env1 -4.7 [-16.7, +6.4], env2 +3.9 [-5.1,
@@ -64,21 +64,21 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
       the position is clipped at the edge and the move counts, in training and in evaluation (the
       checkpoint is scored under the rule it trained with); the training env pays the agent's
       boundary penalty (-5) on such a move.  With the heading mask (Exploration) the agent never makes one.
-      Checkpoints trained before issue 22 trained under the refusal (the agent stays, senses again,
+      Checkpoints trained before the training protocol trained under the refusal (the agent stays, senses again,
       gets the penalty) and are scored under ``out_of_area`` (the episode ends as a failure).
-    - **Why**: one rule for training and evaluation (issue 22), the rule of the public STE codes
+    - **Why**: one rule for training and evaluation, the rule of the public STE codes
       (Park's, Shi's); ending the training episode at the edge made leaving an escape from the
       negative step rewards (a first training with that rule learned to leave within ~6 steps;
       ``common/rewards.py``), and the mask keeps a clipped move from being an action the Q-network
       must learn to avoid.
 * **Exploration**
     - **Public**: random, epsilon-greedy; the schedule is not public.
-    - **Ours** (issue 22's protocol, ``common/dqn.py``): SB3's DQN with uniform random actions for the
+    - **Ours** (the training protocol, ``common/dqn.py``): SB3's DQN with uniform random actions for the
       profile's warm-up (``learning_starts``, 5,000 env steps at ``short``), then epsilon linear from
       1.0 to 0.05 over the first 50,000 env steps (``exploration_steps``, the same at every profile: a
       third of ``short``, about 170 episodes), 0.05 after; every exploratory and greedy action is drawn
       only from the headings that stay inside (``mask_infeasible``, ``common/masking.py``); greedy
-      (masked) in evaluation.  Checkpoints trained before issue 22 decayed epsilon over 10 % of the run
+      (masked) in evaluation.  Checkpoints trained before the training protocol decayed epsilon over 10 % of the run
       (15,000 steps at ``short``) without a mask (``LEGACY_WHEN_ABSENT``).
     - **Why**: SB3's epsilon-greedy, the schedule being unknown; over a share of the run (SB3's 10 %)
       exploration ended after ~50 of ~500 ``short`` episodes, so the protocol fixes it in env steps.
@@ -109,7 +109,7 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
       1 ms per step more.
 
 Variants: ``default``; ``info_obs`` (the information state above); ``info_only`` (step reward 30
-I(p_{t+1}) alone); ``mi_x<k>`` (I weighted k in place of 30; ``mi_x1`` is the default before issue 22);
+I(p_{t+1}) alone); ``mi_x<k>`` (I weighted k in place of 30; ``mi_x1`` is the default before the training protocol);
 ``headings_<n>`` (n headings); ``eps_<x>`` (DBSCAN eps, normalised); ``min_samples_<x>``; composable with
 ``+``.
 """

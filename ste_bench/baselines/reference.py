@@ -54,7 +54,7 @@ class HeadToEstimateConfig:
         the estimate and keeps the planner from sampling one spot forever.
     stay_inside: a heading whose move would leave the area becomes the nearest heading that stays
         inside (``planner.nearest_feasible_heading``, the learned planners' ``feasible``
-        option).  True since issue 22's one boundary rule: the floor never leaves the area, as
+        option).  True since the training protocol's one boundary rule: the floor never leaves the area, as
         Infotaxis, Entrotaxis and ``random_heading`` never do, so no boundary rule changes its
         episodes.  False is the rule of the rows made before (39 and 21 of 1,000 env1 / env2 episodes
         ended ``out_of_area``).

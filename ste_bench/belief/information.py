@@ -27,7 +27,7 @@ Entrotaxis (Hutchinson et al. 2018) maximises H(Z_k), the first term, on the sam
 Legacy reading grid (``reading_grid="legacy"``; an explanatory option, not the default)
     The scores of the lab's public Infotaxis / Entrotaxis code (Park's IROS_RDDPG-STE,
     ``infotaxis/4dir/infotaxis.py``, ``entrotaxis/4dir/entrotaxis.py``; its particle likelihood from
-    gym_ste_v2's ``envs/common/particle_filter.py``, all read for issue 23), literally, on this suite's
+    gym_ste_v2's ``envs/common/particle_filter.py``, all read for the legacy reading grid), literally, on this suite's
     belief, plume (C_ik of Eq. 1) and sensor model.  They are neither H(Z) nor the MI above, so they
     have their own functions (``legacy_scores``, ``legacy_candidate_scores``) and units (bits: the
     public code takes log2 in both).  Per decision, with z the current reading:

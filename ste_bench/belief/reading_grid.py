@@ -30,7 +30,7 @@ The choice and its evidence are recorded in docs/conventions.md, section 6.
 
 Legacy reading values (``reading_grid = "legacy"``; ``LegacyGrid``, ``make_legacy_grid``)
     The future-reading values of the lab's public Infotaxis / Entrotaxis code (Park's IROS_RDDPG-STE,
-    ``infotaxis/<n>dir/infotaxis.py`` and ``entrotaxis/<n>dir/entrotaxis.py``, read for issue 23),
+    ``infotaxis/<n>dir/infotaxis.py`` and ``entrotaxis/<n>dir/entrotaxis.py``, read for the legacy reading grid),
     kept as an explanatory option beside the default above; they are NOT a grid of cells but 20
     values at which a likelihood is evaluated.  That code's rule, on this sensor model (sigma_env,
     beta; the public code's env_sig and sensor_sig_m):
@@ -51,7 +51,8 @@ Legacy reading values (``reading_grid = "legacy"``; ``LegacyGrid``, ``make_legac
       MI of the default grid): ``belief.information``, "Legacy reading grid".
     ``LegacyGrid`` checks only that the values are finite (any count >= 1, so that tests can score
     a hand-computable case on 2 or 3 values); ``make_legacy_grid`` makes the public 20.
-    (Before issue 23 this option clipped each value at 0 separately, around sigma_T(max(z, 0)), and
+    (Before the public rule was implemented literally, this option clipped each value at 0
+    separately, around sigma_T(max(z, 0)), and
     normalised each particle's likelihoods over the 20 values; that rule was not the public code's
     and is gone.)
 """

@@ -1,6 +1,6 @@
 """How a planner moves, from the sensing positions of its episodes: the fraction of reversing moves.
 
-A memoryless policy that shuttles between two cells (issue 22: 0.58 of PC-DQN's moves, 0.13 of
+A memoryless policy that shuttles between two cells (measured: 0.58 of PC-DQN's moves, 0.13 of
 ``head_to_estimate``'s) finds the source and never settles the filter.  Table III carries, for every
 row, the fraction of moves that reverse the move before them, measured on replays of the row's own
 episodes (``scripts/move_stats.py``, which checks that each replay reproduces the committed row) and

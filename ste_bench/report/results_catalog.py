@@ -80,7 +80,7 @@ class Folder:
 
     @property
     def pre_protocol(self) -> bool:
-        """A learned folder whose checkpoint was trained before issue 22's protocol: its agent config
+        """A learned folder whose checkpoint was trained before the training protocol: its agent config
         names no ``env_rules`` (``agents/common/env_rules.py``: trained under the suite's refusal,
         scored under ``out_of_area``, exploration over 10 % of the run)."""
         return self.learned and "env_rules" not in (self.planner_config.get("agent_config") or {})

@@ -86,13 +86,13 @@ LEGACY_GRID = "public code's reading grid (20 values over z ± 3σ)"
 #: (planner, training variant, row name).  Each is pooled over its seeds like a main row.
 SOURCE_RULES = (("mvg_rddpg", "park_env", "MVG-RDDPG, Park's env rules"), ("agdc", "shi_env", "AGDC, Shi's env rules"))
 SOURCE_RULES_TITLE = "the public codes' own training rules (clip at the edge, their goal tests)"
-#: Table III's rows of the rewards that were the defaults until issue 22 made the audit's aligned readings
+#: Table III's rows of the rewards that were the defaults until the reward audit's aligned readings
 #: the defaults (docs/learned_planners.md, section 3): (planner, training variant, row name), pooled over
 #: their seeds like a main row.
 FORMER_DEFAULTS = (("pc_dqn", "mi_x1", "PC-DQN, I weighted 1"), ("aid_rl", "mi_x1", "AID-RL, I weighted 1"),
                    ("gmm_ig_rl", "ig_x1", "GMM IG-RL, gain weighted 1"))
 FORMER_LEAVES = frozenset(f"{key}__{variant}" for key, variant, _ in FORMER_DEFAULTS)
-FORMER_DEFAULTS_TITLE = "the former default rewards (weight 1: the defaults before issue 22's aligned readings)"
+FORMER_DEFAULTS_TITLE = "the former default rewards (weight 1: the defaults before the reward audit's aligned readings)"
 #: One line per fixed explanatory row of Table III (its folder leaf -> what the row is).
 EXPLAINED_ROWS = {
     "random_heading": "a uniformly random heading each step, redrawn when its move would leave the area; the floor "
@@ -113,10 +113,12 @@ EXPLAINED_ROWS = {
                            "success like every row (method card)",
     "agdc__shi_env": "AGDC trained under Shi's boundary rule (`shi_env`: the position clipped at the edge, no "
                      "penalty beyond the -1 of every step) and scored under the same clip rule (method card)",
-    **{f"{k}__mi_x1": f"{name} with CIG-RL's Eq. 19 as written (I weighted 1), its default until issue 22; the "
+    **{f"{k}__mi_x1": f"{name} with CIG-RL's Eq. 19 as written (I weighted 1), its default until the training "
+                      "protocol; the "
                       "reward audit ranks `head_to_estimate` above Infotaxis under it, so the default weights I "
                       "by 30 (method card)" for k, name in (("pc_dqn", "PC-DQN"), ("aid_rl", "AID-RL"))},
-    "gmm_ig_rl__ig_x1": "GMM IG-RL with its information gain weighted 1, its default until issue 22; the reward "
+    "gmm_ig_rl__ig_x1": "GMM IG-RL with its information gain weighted 1, its default until the training protocol; "
+                        "the reward "
                         "audit ranks `head_to_estimate` above Infotaxis under it, so the default weights the gain "
                         "by 10 (method card)",
 }
@@ -544,7 +546,7 @@ class Builder:
         old = sorted({f.rel for key, _ in PAPER_PLANNERS for env in envs for f in self.main_group(rule, env, key)
                       if f.pre_protocol})
         if old:
-            notes.append("Rows from checkpoints trained before issue 22's protocol (the move out of the area refused "
+            notes.append("Rows from checkpoints trained before the training protocol (the move out of the area refused "
                          "in training and the episode ended `out_of_area` in evaluation; epsilon or action noise "
                          "over the first 10 % of the run; no heading mask), not yet retrained under it: "
                          + ", ".join(f"`{r}`" for r in old) + " (docs/learned_planners.md, section 1).")
@@ -683,7 +685,7 @@ class Builder:
                      "from the manifest) of the best profile available, " + " > ".join(PROFILE_ORDER)
                      + "; compare rows of the same profile only (see each cell's tag).")
         if old:  # a paired test of such a row against a reference trained under the protocol mixes two protocols
-            notes.append("Rows from checkpoints trained before issue 22's protocol (the move out of the area "
+            notes.append("Rows from checkpoints trained before the training protocol (the move out of the area "
                          "refused in training and the episode ended `out_of_area` in evaluation), not yet "
                          "retrained under it: " + ", ".join(f"`{r}`" for r in sorted(old))
                          + "; against a reference trained under the protocol they differ in the boundary rule "

@@ -42,10 +42,10 @@ aspect: what the paper gives (**Public**), what this code does (**Ours**), and *
 * **Boundary rule**
     - **Public**: Eq. 20 pays -5 "outside search boundary"; whether the move is made or the episode
       ends is not said, and Sec. V-A names only the step limit and convergence as ends.
-    - **Ours**: the protocol's one rule (issue 22; ``env_rules.boundary = "clip"``,
+    - **Ours**: the protocol's one rule (``env_rules.boundary = "clip"``,
       ``common/env_rules.py``): the position is clipped at the edge and the move counts, with Eq. 20's
       -5 in training, in training and in evaluation alike (a checkpoint is scored under the rule it
-      trained with).  Checkpoints trained before issue 22 (no ``env_rules`` in their manifest) trained
+      trained with).  Checkpoints trained before the training protocol (no ``env_rules`` in their manifest) trained
       under the refusal (the agent stays, senses again, gets -5) and are scored under ``out_of_area``.
       ``out_of_area_ends_episode=True`` (``RewardConfig``) makes the training move terminal instead.
     - **Why**: one rule for training and evaluation, the rule of the public STE codes (Park's, Shi's),
@@ -62,7 +62,7 @@ aspect: what the paper gives (**Public**), what this code does (**Ours**), and *
       warm-up (the profile's ``learning_starts``, 5,000 env steps at ``short``), and the curiosity
       module as given; latent size 32 and hidden width 64 are ours (not given).  Evaluation takes the
       actor's mode (the evaluation option ``action=stochastic`` samples instead).  No schedule ends it:
-      the entropy term is tuned throughout, so issue 22's exploration in env steps (epsilon, noise)
+      the entropy term is tuned throughout, so the training protocol's exploration in env steps (epsilon, noise)
       has nothing to change here.
     - **Why**: the paper's; where it is silent, SB3's defaults.  ``ent_init<x>`` and ``target_ent_<x>``
       study the two entropy settings it leaves open (``CIGRLConfig``).
@@ -225,7 +225,7 @@ class CIGRLConfig:
     RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("gmm_features", "target_entropy", "ent_coef_init",
                                                     "imitation_weight", "ent_coef_max", "behaviour_cloning",
                                                     "info_obs")
-    #: What a manifest from before issue 22's protocol meant by the absent keys (``common/configs.py``).
+    #: What a manifest from before the training protocol meant by the absent keys (``common/configs.py``).
     LEGACY_WHEN_ABSENT: ClassVar[dict[str, Any]] = {"env_rules": EnvRules}
 
     def __post_init__(self) -> None:

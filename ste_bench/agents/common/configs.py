@@ -11,7 +11,7 @@ while it has its default, so the manifests of a default config keep exactly the 
 training folder or results folder stays bound to the same config, ``records.first_difference``), and
 ``config_from_dict`` fills the absent key with that default again.
 
-A field whose default changed after checkpoints were committed (the training protocol of issue 22:
+A field whose default changed after checkpoints were committed (the training protocol:
 the boundary rule, exploration in absolute env steps, masked headings) lists its value before the
 change in the dataclass's ``LEGACY_WHEN_ABSENT`` (a ClassVar dict of field name to value, or to a
 zero-argument callable for a dataclass value): ``config_from_dict`` fills an absent key from there, so

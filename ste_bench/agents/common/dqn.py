@@ -26,7 +26,7 @@ GoalSettings)``: the goal settings, then the DQN's, then the config's own).
 
 Importable without torch: ``build_dqn`` takes the model class (``SB3Planner.model_class`` imports it).
 
-The protocol of issue 22 is the default of every DQN agent: epsilon over 50,000 env steps at every
+The training protocol is the default of every DQN agent: epsilon over 50,000 env steps at every
 profile, the "clip" boundary rule in training and evaluation, and only the headings that stay inside
 the area, exploring and greedy (``masking.py``).  Checkpoints trained before it rebuild their own
 settings from their manifests (``DQNSettings.LEGACY_WHEN_ABSENT``).
@@ -74,7 +74,7 @@ class DQNSettings:
             schedule, linear from initial to final (SB3's: 1.0 -> 0.05); epsilon is the probability of
             an exploratory action.  ``exploration_fraction`` (a share of the run's own budget, SB3's
             0.1) sets its length only when ``exploration_steps`` is 0: the schedule of the checkpoints
-            trained before issue 22.
+            trained before the training protocol.
         exploration_steps: env steps over which epsilon decays (50,000, the same at every profile: a
             third of ``short``; ``paper`` explores over its first ~170 of 80,000 episodes, as ``short``
             does); 0 = ``exploration_fraction`` of the run.
@@ -87,7 +87,7 @@ class DQNSettings:
         info_obs: add each heading's expected information to the state (``information_state.py``; the
             ``info_obs`` variant); False by default, the method's own state.
 
-    ``LEGACY_WHEN_ABSENT``: a manifest written before issue 22's protocol has none of the last three
+    ``LEGACY_WHEN_ABSENT``: a manifest written before the training protocol has none of the last three
     keys and rebuilds the config it was trained with (fraction-based epsilon, the suite's boundary rule,
     no mask; ``configs.py``).
     """
@@ -109,7 +109,7 @@ class DQNSettings:
 
     #: Fields added after checkpoints were committed: left out of manifests at their default.
     RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("info_obs",)
-    #: What a manifest from before issue 22's protocol meant by the absent keys (``configs.py``).
+    #: What a manifest from before the training protocol meant by the absent keys (``configs.py``).
     LEGACY_WHEN_ABSENT: ClassVar[dict[str, Any]] = {"env_rules": EnvRules, "exploration_steps": 0,
                                                     "mask_infeasible": False}
 

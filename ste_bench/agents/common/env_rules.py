@@ -16,7 +16,7 @@ What each rule changes:
   success radius, the same for every row of a table.
 
 The empty values ("" and 0.0) keep the preset's rule.  Every learned planner's default config sets
-``boundary = "clip"`` (issue 22's one rule, docs/design.md section 4) and records ``env_rules`` in its
+``boundary = "clip"`` (the training protocol's one rule, docs/design.md section 4) and records ``env_rules`` in its
 manifests; a manifest written before has no ``env_rules`` and rebuilds ``EnvRules()``, the preset's
 "suite" rule it was trained under (``LEGACY_WHEN_ABSENT`` of the configs, ``configs.py``).
 """

@@ -1,6 +1,6 @@
 """Masking the headings whose move would leave the search area, for the discrete-heading (DQN) agents.
 
-The protocol of issue 22 (``docs/learned_planners.md``, section 1): a DQN agent chooses only among the
+The training protocol (``docs/learned_planners.md``, section 1): a DQN agent chooses only among the
 headings that stay inside the area, when it explores (a uniform draw over those headings) and when it
 acts greedily (the arg-max of Q over those headings), in training and in evaluation alike.  So under the
 "clip" boundary rule it never reaches a clipped move, and the boundary rule stops shaping its Q-values.

@@ -133,7 +133,8 @@ class RewardConfig:
         return asdict(self)
 
 
-#: The weight of I(p_{t+1}) in the extrinsic reward of PC-DQN and AID-RL (issue 22, item 3).  Their
+#: The weight of I(p_{t+1}) in the extrinsic reward of PC-DQN and AID-RL (the reward audit,
+#: docs/learned_planners.md section 3).  Their
 #: papers publish no reward, so they get CIG-RL's (Eq. 19-20) and the weight of I is a reading their
 #: sources leave open.  The reward audit (docs/learned_planners.md, section 3; 60 validation scenarios)
 #: ranks Infotaxis > head_to_estimate > random_heading, intervals apart, at 30 on env1 and env2 for

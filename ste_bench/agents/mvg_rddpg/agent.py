@@ -69,12 +69,12 @@ variant with Park's episode rules), and **Why**.
     - **Public** (``ste_pf_base.py``, ``_calculate_position``): the position clipped at the edge, the
       move counting, no penalty (the border reward commented out), the episode going on.  (The base
       env's own ``step`` pays -1 and ends the episode there; the GMM env overrides it.)
-    - **Ours**: the protocol's one rule (issue 22; ``env_rules.boundary = "clip"``,
+    - **Ours**: the protocol's one rule (``env_rules.boundary = "clip"``,
       ``common/env_rules.py``): the position clipped at the edge, the move counting, -1 in training
       (``MVGReward.out_of_area_penalty``, Park's ``_border_reward`` that his GMM env leaves out), in
       training and in evaluation (a checkpoint is scored under the rule it trained with).  ``park_env``
       (``PARK_ENV``) is Park's env: the same clip with no penalty, his goal test and his noise
-      schedule.  Checkpoints trained before issue 22 trained under the refusal (the agent stays,
+      schedule.  Checkpoints trained before the training protocol trained under the refusal (the agent stays,
       senses again, gets -1) and are scored under ``out_of_area``.
     - **Why**: one rule for training and evaluation, Park's own; the -1 is Park's border reward, kept
       so that the default's reward is the one ``mvg_rddpg`` cites.
@@ -84,10 +84,10 @@ variant with Park's episode rules), and **Why**.
       heading a pi is periodic), sigma linear from 1 to 0 over the first 10 % of training
       (``epsilon_rate`` 0.1 of max_episodes x 300 steps), on every step including the warm-up (no
       uniform-random warm-up).
-    - **Ours** (issue 22's protocol): the same noise, its std linear from 1 to a floor of 0.1 over the
+    - **Ours** (the training protocol): the same noise, its std linear from 1 to a floor of 0.1 over the
       first 50,000 env steps (``exploration_steps``, ``exploration_final_std``; the same at every
       profile, a third of ``short``), 0.1 after; evaluation takes mu (deterministic).  ``park_env``
-      keeps Park's schedule (to 0 over 10 % of the run), as did every checkpoint trained before issue 22
+      keeps Park's schedule (to 0 over 10 % of the run), as did every checkpoint trained before the training protocol
       (15,000 env steps at ``short``: about the first 50 episodes).
     - **Why**: Park's noise; a share of our much shorter budget ended exploration after ~50 episodes,
       and a std of 0 afterwards leaves a deterministic actor nothing to learn from but its own moves.
@@ -178,7 +178,7 @@ class MVGRDDPGConfig:
         train_freq, gradient_steps: one gradient step per env step.
         seq_len: steps per sampled window (1: Park's ``blength``).
         exploration_fraction: share of the training steps over which the noise std decays to 0 (0.1);
-            used only when ``exploration_steps`` is 0 (the checkpoints trained before issue 22).
+            used only when ``exploration_steps`` is 0 (the checkpoints trained before the training protocol).
         exploration_initial_std: noise std at the start, in units of a (1.0: Park's noise level 1).
         exploration_steps: env steps over which the std decays to its floor (50,000, the same at every
             profile, as the DQN agents' epsilon); 0 = ``exploration_fraction`` of the run.
@@ -197,7 +197,7 @@ class MVGRDDPGConfig:
         info_obs: add each of 8 evenly spaced headings' expected information to the state
             (``common/information_state.py``; the ``info_obs`` variant).
 
-    ``LEGACY_WHEN_ABSENT``: a manifest written before issue 22's protocol (no ``env_rules``, no
+    ``LEGACY_WHEN_ABSENT``: a manifest written before the training protocol (no ``env_rules``, no
     ``exploration_steps``) rebuilds the config it was trained with (``common/configs.py``).
     """
 
@@ -229,7 +229,7 @@ class MVGRDDPGConfig:
 
     #: Fields added after checkpoints were committed: left out of manifests at their default.
     RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("info_obs",)
-    #: What a manifest from before issue 22's protocol meant by the absent keys (``common/configs.py``).
+    #: What a manifest from before the training protocol meant by the absent keys (``common/configs.py``).
     LEGACY_WHEN_ABSENT: ClassVar[dict[str, Any]] = {"env_rules": EnvRules, "exploration_steps": 0,
                                                     "exploration_final_std": 0.0}
 
