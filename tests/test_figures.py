@@ -245,6 +245,6 @@ def test_a_figure_that_fails_to_write_leaves_the_old_file_whole(tmp_path, monkey
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(fig, "savefig", full_disk)
-    with pytest.raises(OSError):
+    with pytest.raises(OSError, match="No space left on device"):
         _mpl.save(fig, out)
     assert out.read_bytes() == b"the old figure" and [p.name for p in tmp_path.iterdir()] == ["fig.png"]

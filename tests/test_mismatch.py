@@ -196,8 +196,7 @@ def test_summary_and_compare_say_a_folder_has_a_model_mismatch(capsys):
     from ste_bench.cli import main
 
     root = Path(__file__).resolve().parent.parent / "results" / "robustness" / "strong" / "env1"
-    if not (root / "infotaxis").is_dir():
-        pytest.skip("no committed robustness folder")
+    assert (root / "infotaxis").is_dir(), "the committed robustness folder"
     assert main(["summary", str(root / "infotaxis")]) == 0
     assert "model mismatch (the level 'strong'): mismatch_D = 0.5" in capsys.readouterr().out
     assert main(["compare", str(root / "infotaxis"), str(root / "infotaxis")]) == 0
