@@ -35,7 +35,7 @@ LOCK = ".ste-bench.lock"
 
 def _interrupted_copy(out: Path) -> Path:
     """``out/train/env1/cig_rl/short-seed0``: the committed checkpoint, its manifest "running" and bound
-    to today's default config (the committed one was trained before issue 22's protocol, whose
+    to today's default config (the committed one was trained before the training protocol, whose
     boundary rule the default config now names), so ``train`` resumes it as an interrupted training."""
     assert (COMMITTED / ckpt.MODEL_NAME).is_file(), f"the committed checkpoint {COMMITTED} is missing"
     d = out / "train" / "env1" / "cig_rl" / "short-seed0"
@@ -48,7 +48,8 @@ def _interrupted_copy(out: Path) -> Path:
 
 
 def _files(d: Path) -> dict[str, bytes]:
-    return {p.name: p.read_bytes() for p in d.iterdir() if p.name != LOCK}
+    """The folder's own files (its curve/ and snapshots/ folders are the scorer's and the trainer's)."""
+    return {p.name: p.read_bytes() for p in d.iterdir() if p.name != LOCK and p.is_file()}
 
 
 def _train(out: Path, capsys, profile: str = "short") -> tuple[int, list[str]]:
