@@ -131,14 +131,15 @@ def test_every_figure_and_the_index(tiny_results, tmp_path, monkeypatch):
     lines = F.make_figures(tiny_results, out)
     names = sorted(p.name for p in out.iterdir())
     for stem in ("fig1b_real_a_trajectories", "fig4_reading_maps", "fig5_training_success",
-                 "fig6_cig_rl_episode_env2", "fig7_auxiliary_reward", "robustness_sr"):
+                 "fig6_cig_rl_episode_env2", "fig7_auxiliary_reward", "robustness_sr", "learning_curves"):
         assert f"{stem}.png" in names and f"{stem}.pdf" in names and _is_png(out / f"{stem}.png")
         assert (out / f"{stem}.png").stat().st_size < 400_000
     index = " ".join((out / F.INDEX_NAME).read_text().split())
     assert "Not-a-planner: not implemented" in index
     assert "CIG-RL: no checkpoint at results/train/real_a/cig_rl/" in index
     assert "MISSING: no checkpoint" in index  # fig6 without the env2 checkpoint
-    assert "Head-to-estimate:" in index and len(lines) == 6
+    assert "Head-to-estimate:" in index and len(lines) == 7
+    assert "No validation curve yet" in index  # the learning curves of a results root without curve.csv
     assert "No results under a mismatch level yet" in index
 
 

@@ -88,8 +88,9 @@ def test_cold_warm_and_in_process_kernels_give_the_same_bits(tmp_path):
     here = namespace["score_beliefs"]()
     assert cold.keys() == warm.keys() == here.keys()
     for key in cold:
-        assert np.array_equal(cold[key], warm[key]), f"{key}: the cached kernel differs from the fresh one"
-        assert np.array_equal(cold[key], here[key]), f"{key}: this process's kernel differs from a fresh one"
+        # equal_nan: a posterior mean is NaN where a reading cell has no probability, alike in every process
+        assert np.array_equal(cold[key], warm[key], equal_nan=True), f"{key}: the cached kernel differs"
+        assert np.array_equal(cold[key], here[key], equal_nan=True), f"{key}: this process's kernel differs"
 
 
 def _njit_decorator(node: ast.FunctionDef) -> str | None:
@@ -175,8 +176,9 @@ def test_the_filter_gmm_and_dbscan_kernels_give_the_same_bits_cold_warm_and_in_p
     exec(compile(BELIEF_KERNELS, str(script), "exec"), namespace)  # noqa: S102 - our own test code
     here = namespace["belief_kernels"]()
     for key in ("filter", "gmm", "dbscan"):
-        assert np.array_equal(cold[key], warm[key]), f"{key}: the cached kernel differs from the fresh one"
-        assert np.array_equal(cold[key], here[key]), f"{key}: this process's kernel differs from a fresh one"
+        # equal_nan: a posterior mean is NaN where a reading cell has no probability, alike in every process
+        assert np.array_equal(cold[key], warm[key], equal_nan=True), f"{key}: the cached kernel differs"
+        assert np.array_equal(cold[key], here[key], equal_nan=True), f"{key}: this process's kernel differs"
 
 
 def _package_kernels():
