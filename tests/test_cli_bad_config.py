@@ -4,7 +4,7 @@ and leave every file on disk as it was (a results folder made beforehand is snap
 
 The subprocesses run concurrently (a module fixture, 4 threads); each case has its own folder holding a
 copy of the same results, so a case that wrote anything is caught by its own snapshot.  Each subprocess
-costs ~0.4 s of CPU, so this file holds the cases issue 8 names; their variants (other fields, other
+costs ~0.4 s of CPU, so this file holds one case per kind of bad option; their variants (other fields, other
 TOML keys, abstract classes, missing dependencies, other config types) are unit tests in test_envs.py
 and test_registry.py.
 """
@@ -66,7 +66,7 @@ def _toml(old: str, new: str) -> str:
 
 #: id -> (args after `ste-bench`, extra files {name: text or bytes}, exit code, words the line must hold)
 CASES: dict[str, tuple[list[str], dict, int | tuple[int, ...], tuple[str, ...]]] = {
-    # --env-set: types and ranges (issue 8 items 4, 5)
+    # --env-set: types and ranges
     "env_set_n_particles_abc": ([*RUN, "--agent", GO_WEST, *TINY, "--env-set", "n_particles=abc"], {}, 2,
                                 ("--env-set n_particles=abc", "must be an integer")),
     "env_set_n_particles_2.5": ([*RUN, "--agent", GO_WEST, *TINY, "--env-set", "n_particles=2.5"], {}, 2,
@@ -102,7 +102,7 @@ CASES: dict[str, tuple[list[str], dict, int | tuple[int, ...], tuple[str, ...]]]
                           ("nowhere.toml", "does not exist")),
     "toml_directory": ([*RUN, "--agent", GO_WEST, "--env", "folder.toml", "--seed", "0"], {"folder.toml/": None}, 2,
                        ("folder.toml", "is a directory")),
-    # --agent paths and user code (issue 8 items 3, 4, 6)
+    # --agent paths and user code
     "agent_colon": ([*RUN, "--agent", ":", *TINY], {}, 2, ("planner ':'", "no module name", "package.module:Class")),
     "agent_no_class": ([*RUN, "--agent", "mod:", *TINY], {}, 2, ("planner 'mod:'", "no class name")),
     "agent_no_module": ([*RUN, "--agent", ":Cls", *TINY], {}, 2, ("planner ':Cls'", "no module name")),
@@ -119,7 +119,7 @@ CASES: dict[str, tuple[list[str], dict, int | tuple[int, ...], tuple[str, ...]]]
                          ("planner name ''", "bad_planners:EmptyName", "not a safe name")),
     "agent_not_a_planner": ([*RUN, "--agent", "bad_planners:NotAPlanner", *TINY], {}, 2,
                             ("bad_planners:NotAPlanner is not a subclass of ste_bench.Planner",)),
-    # --config values checked against the planner's config dataclass (issue 8 item 6)
+    # --config values checked against the planner's config dataclass
     "config_n_headings_abc": ([*RUN, "--agent", "infotaxis", *TINY, "--config", "n_headings=abc"], {}, 2,
                               ("--config n_headings:", "'abc'", "must be an integer")),
     "config_n_headings_nan": ([*RUN, "--agent", "infotaxis", *TINY, "--config", "n_headings=nan"], {}, 2,

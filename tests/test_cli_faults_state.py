@@ -1,4 +1,4 @@
-"""Faults that used to leave processes or state behind (issue 24, items 2 and 7): workers that outlive a
+"""Faults that used to leave processes or state behind: workers that outlive a
 killed parent, a planner calling ``sys.exit``, a read-only episodes.csv, two identical sweeps at once.
 Each asserts the one stderr line (naming the file or field) and that nothing is left "running"."""
 

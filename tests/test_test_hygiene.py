@@ -1,4 +1,4 @@
-"""The tests themselves can fail (issue 21, item 7): checked on the source of every test file with ``ast``.
+"""The tests themselves can fail: checked on the source of every test file with ``ast``.
 
 * every ``pytest.raises`` names the message it expects (``match=``): a bare ``pytest.raises(ValueError)``
   passes on any ValueError, the wrong one included;
