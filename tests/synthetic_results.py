@@ -11,6 +11,16 @@ import numpy as np
 
 from ste_bench.runner.rows import HEADER_LINE, format_row
 
+#: The paper's numbers the tables print beside ours.
+PAPER_NUMBERS = Path(__file__).resolve().parent.parent / "paper_tables" / "paper_numbers.toml"
+
+
+def first_successes(sr: float, n: int = 200) -> np.ndarray:
+    """(n,) bools: the first round(sr * n) scenario ids succeed, the rest fail."""
+    s = np.zeros(n, dtype=bool)
+    s[: round(sr * n)] = True
+    return s
+
 
 def _rows(planner: str, env: str, label: str, success: np.ndarray, steps_ok) -> str:
     rows = [HEADER_LINE]

@@ -3,22 +3,12 @@ their folders exist, none otherwise, and each row paired against Infotaxis at th
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import numpy as np
-
 from ste_bench.report import tables as T
 
-from .synthetic_results import free_folder
+from .synthetic_results import PAPER_NUMBERS, first_successes, free_folder
 
-N = 200
-PAPER = Path(__file__).resolve().parent.parent / "paper_tables" / "paper_numbers.toml"
-
-
-def _success(sr: float) -> np.ndarray:
-    s = np.zeros(N, dtype=bool)
-    s[: round(sr * N)] = True
-    return s
+PAPER = PAPER_NUMBERS
+_success = first_successes
 
 
 def test_rows_and_pairs_against_infotaxis_at_the_same_heading_count(tmp_path):

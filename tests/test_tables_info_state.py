@@ -4,22 +4,12 @@ where no such folder exists), and the `short` rows of a planner whose main row i
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import numpy as np
-
 from ste_bench.report import tables as T
 
-from .synthetic_results import free_folder, learned_folder
+from .synthetic_results import PAPER_NUMBERS, first_successes, free_folder, learned_folder
 
-N = 200
-PAPER = Path(__file__).resolve().parent.parent / "paper_tables" / "paper_numbers.toml"
-
-
-def _success(sr: float) -> np.ndarray:
-    s = np.zeros(N, dtype=bool)
-    s[: round(sr * N)] = True
-    return s
+PAPER = PAPER_NUMBERS
+_success = first_successes
 
 
 def test_rows_pool_seeds_and_pair_against_default_floor_and_infotaxis(tmp_path):

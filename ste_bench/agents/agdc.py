@@ -97,12 +97,7 @@ no border penalty); the other is noted where it differs (4 axis moves, 700 parti
       ``common/information_state.py``; 0 for a move that leaves the area), and I_max / log 50: 9 more
       inputs (8 -> 17).  Reward, learner, exploration and episode rules are unchanged, so the reward audit
       stands. The goal detector still reads the belief only.
-    - **Why**: a model-free learner on a belief summary must discover from it which move is informative,
-      which Infotaxis computes in one pass and the training env computes anyway for the reward's
-      I(p_{t+1}); given it, the policy has to learn only how to trade it against the distance and the stop
-      (a probe on PC-DQN at ``short``: 94-95 % validation SR against 28.5 % for its default state).
-      Computed from the filter's belief and the position alone, the same in training and evaluation; about
-      1 ms per step more.
+    - **Why**: the same for every agent, stated once in ``common/information_state.py``.
 
 Variants: ``default``; ``info_obs`` (the information state above); ``no_cessation`` (zeta 0: never stops
 itself); ``cig_reward`` (the shared CIG-RL extrinsic reward); ``shi_env`` (Shi's boundary rule: clip, no

@@ -91,12 +91,7 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
       ``common/information_state.py``; 0 for a move that leaves the area), and I_max / log 50: 9 more
       inputs (26 -> 35).  Reward, learner, exploration and episode rules are unchanged, so the reward
       audit stands.
-    - **Why**: a model-free learner on a belief summary must discover from it which move is informative,
-      which Infotaxis computes in one pass and the training env computes anyway for the reward's
-      I(p_{t+1}); given it, the policy has to learn only how to trade it against the distance and the stop
-      (a probe on PC-DQN at ``short``: 94-95 % validation SR against 28.5 % for its default state).
-      Computed from the filter's belief and the position alone, the same in training and evaluation; about
-      1 ms per step more.
+    - **Why**: the same for every agent, stated once in ``common/information_state.py``.
 
 Variants: ``default``; ``info_obs`` (the information state above); ``uniform_explore`` (SB3's random
 exploration); ``no_drive``; ``drive_<x>``; ``mi_x<k>`` (I weighted k in place of 30; ``mi_x1`` is the

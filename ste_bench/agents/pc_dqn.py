@@ -101,12 +101,7 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
       ``common/information_state.py``; 0 for a move that leaves the area), and I_max / log 50: 9 more
       inputs (16 -> 25).  Reward, learner, exploration and episode rules are unchanged, so the reward
       audit stands.
-    - **Why**: a model-free learner on a belief summary must discover from it which move is informative,
-      which Infotaxis computes in one pass and the training env computes anyway for the reward's
-      I(p_{t+1}); given it, the policy has to learn only how to trade it against the distance and the stop
-      (a probe on PC-DQN at ``short``: 94-95 % validation SR against 28.5 % for its default state).
-      Computed from the filter's belief and the position alone, the same in training and evaluation; about
-      1 ms per step more.
+    - **Why**: the same for every agent, stated once in ``common/information_state.py``.
 
 Variants: ``default``; ``info_obs`` (the information state above); ``info_only`` (step reward 30
 I(p_{t+1}) alone); ``mi_x<k>`` (I weighted k in place of 30; ``mi_x1`` is the default before the training protocol);

@@ -83,12 +83,7 @@ aspect: what the paper gives (**Public**), what this code does (**Ours**), and *
       area), and I_max / log 50: 9 more values in the belief part b_t (26 -> 35), which the curiosity
       module then predicts as well.  Reward, learner, exploration and episode rules are unchanged, so the
       reward audit stands.
-    - **Why**: a model-free learner on a belief summary must discover from it which move is informative,
-      which Infotaxis computes in one pass and the training env computes anyway for the reward's
-      I(p_{t+1}); given it, the policy has to learn only how to trade it against the distance and the stop
-      (a probe on PC-DQN at ``short``: 94-95 % validation SR against 28.5 % for its default state).
-      Computed from the filter's belief and the position alone, the same in training and evaluation; about
-      1 ms per step more.
+    - **Why**: the same for every agent, stated once in ``common/information_state.py``.
 
 Variants (Tables IV-V): ``default``, ``info_obs`` (the information state above, a labelled variant),
 ``wo_curiosity_active`` (no curiosity, no active reward), ``wo_curiosity``, ``wo_active_reward`` (step

@@ -3,7 +3,9 @@ observation (the ``info_obs`` variant of every learned planner).
 
 A model-free learner on a belief summary (a GMM, DBSCAN clusters, mean and spread) has to discover from
 it which move is informative: what Infotaxis computes in one pass and what the training env already
-computes for the reward's information term (I(p_{t+1}), Eq. 16).  ``InformationState`` wraps any belief
+computes for the reward's information term (I(p_{t+1}), Eq. 16); given it, the policy has to learn only
+how to trade it against the distance and the stop (a probe on PC-DQN at ``short``: 94-95 % validation SR
+against 28.5 % for its default state).  ``InformationState`` wraps any belief
 encoder and appends, for each of K candidate headings h_k from the agent's position p,
 
     f_k = I(p + l (cos h_k, sin h_k)) / I_max,   k = 0..K-1,   and   f_K = I_max / log(n_cells),

@@ -115,12 +115,7 @@ variant with Park's episode rules), and **Why**.
       (Infotaxis's kernels and reading grid, ``common/information_state.py``; 0 for a move that leaves the
       area), and I_max / log 50: 9 more inputs (28 -> 37), before the GRU.  Reward, learner, exploration
       and episode rules are unchanged, so the reward audit stands.
-    - **Why**: a model-free learner on a belief summary must discover from it which move is informative,
-      which Infotaxis computes in one pass and the training env computes anyway for the reward's
-      I(p_{t+1}); given it, the policy has to learn only how to trade it against the distance and the stop
-      (a probe on PC-DQN at ``short``: 94-95 % validation SR against 28.5 % for its default state).
-      Computed from the filter's belief and the position alone, the same in training and evaluation; about
-      1 ms per step more.
+    - **Why**: the same for every agent, stated once in ``common/information_state.py``.
 
 Variants: ``default``; ``info_obs`` (the information state above); ``wo_gru`` (the GRU replaced by a dense
 layer of the same width: Park's "without GRU" ablation, 86.2 % vs 92.2 % in his runs); ``park_env``
