@@ -13,9 +13,9 @@ Groups: "infotaxis decision" and "entrotaxis decision"; ids:
   stay in tests/reference for the correctness tests; they are not timed here.)
 * "[numba]": the planner's default exact kernel; "[numba-table]": the tabulated method.
 
-Targets (issue "Infotaxis and Entrotaxis"): >= 10x over NumPy and <= 1 ms.
+Targets: >= 10x over NumPy and <= 1 ms.
 
-Groups "infotaxis decision, legacy grid" and "entrotaxis decision, legacy grid" (issue 13, item 3):
+Groups "infotaxis decision, legacy grid" and "entrotaxis decision, legacy grid":
 the same decision with ``reading_grid="legacy"`` (the public code's rule on its 20 values around the
 current reading, here z = 1.0) -- "[numpy]": ``tests.reference.numpy_legacy_grid.legacy_decision_np``
 (the literal rule: a loop over 4 candidates x 20 values, NumPy across the 2000 particles), "[numba]":

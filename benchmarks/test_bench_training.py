@@ -17,7 +17,7 @@ Group "CIG-RL training, 100 env steps" (conftest.py convention; the reference is
   with ``grad_every2``.
 
 Each round is ``model.learn(100 env steps)`` past the warm-up (``learning_starts`` = 300, so every
-round takes gradient steps).  Target ratio: 2x env steps per second (issue 25).  Single thread.
+round takes gradient steps).  Target ratio: 2x env steps per second.  Single thread.
 
 Run: ``NUMBA_NUM_THREADS=1 .venv/bin/pytest -n 0 benchmarks/test_bench_training.py --benchmark-only``.
 """

@@ -4,7 +4,7 @@
 # training env; Markdown and JSON into results/audit/, then the summary table of the doc.
 # Then the readings of CIG-RL's, PC-DQN's, AID-RL's and GMM IG-RL's rewards that the doc compares
 # (--set, --variant).  About 40 core-minutes; two at a time (AUDIT_JOBS); SKIP_DONE=1 keeps the audits
-# already written.  When issue 22 made the aligned readings the defaults, the audits already run under
+# already written.  When the training protocol made the aligned readings the defaults, the audits already run under
 # them were renamed to the names below (their label too, nothing recomputed: the audit's numbers do not
 # depend on the label); rerunning without SKIP_DONE writes the same numbers.
 set -euo pipefail
@@ -27,14 +27,14 @@ for env in env1 env2; do
   jobs_list+=("cig_rl_cells200_${env} --agent cig_rl --env $env --set reward.mi_cells=200")
   jobs_list+=("cig_rl_mi_x30_${env} --agent cig_rl --env $env --set reward.information_weight=30")
   # what PC-DQN's and AID-RL's sources leave open (their rewards are not public; they get CIG-RL's):
-  # the weight of I, 30 by default since issue 22 (item 3); 1 (Eq. 19 as written, the former default)
+  # the weight of I, 30 by default under the training protocol; 1 (Eq. 19 as written, the former default)
   # and 10 ranked otherwise
   for agent in pc_dqn aid_rl; do
     jobs_list+=("${agent}_mi_x1_${env} --agent $agent --env $env --variant mi_x1")
     jobs_list+=("${agent}_mi_x10_${env} --agent $agent --env $env --variant mi_x10")
   done
   # what GMM IG-RL's sources leave open: the weight of the GMM information gain against the distance
-  # term (10 by default since issue 22; 1, the former default, is ig_x1), and the parameters the
+  # term (10 by default under the training protocol; 1, the former default, is ig_x1), and the parameters the
   # mixture is fitted over
   jobs_list+=("gmm_ig_rl_ig_x1_${env} --agent gmm_ig_rl --env $env --variant ig_x1")
   jobs_list+=("gmm_ig_rl_ig_x1_xy_${env} --agent gmm_ig_rl --env $env --variant ig_x1 --set gmm_dims=xy")

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue: pin down the paper's open conventions by evidence (docs/conventions.md).
+# Pins down the paper's open conventions by evidence (docs/conventions.md).
 # Runs Infotaxis and Entrotaxis on env1 and env2 under both convergence metrics (threshold 0.1) on the
 # first N frozen eval scenarios, then prints the comparison with the paper's Table III rows.
 set -euo pipefail

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Full 1,000-scenario evaluations of the training-free planners on every preset env (issue 3), written
+# Full 1,000-scenario evaluations of the training-free planners on every preset env, written
 # under results/<env>/<planner>/ with their manifests.  Rerunning resumes; finished runs are skipped.
 # Each run's wall time goes to results/baselines_timing.tsv.
 set -euo pipefail

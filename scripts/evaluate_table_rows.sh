@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The 1,000-scenario evaluations behind the explanatory rows of `make tables` (issue 13), beyond the
+# The 1,000-scenario evaluations behind the explanatory rows of `make tables`, beyond the
 # main rows of scripts/evaluate_baselines.sh and scripts/train_evaluate_cig_rl.sh:
 #
 #   floors       random_heading, head_to_estimate            -> results/<env>/<planner>/

@@ -1,8 +1,8 @@
 """Give a committed training folder, and every results folder scored with its checkpoint, another variant
 label, without retraining or re-scoring anything.
 
-Why: when an agent's default changes to a reading that was trained as a labelled variant (issue 22,
-item 3: "the chosen reading becomes the default ... the old default stays as a labelled variant"), the
+Why: when an agent's default changes to a reading that was trained as a labelled variant (the chosen
+reading becomes the default, the old default stays as a labelled variant), the
 committed checkpoints trained under the old default are exactly what ``--variant <old reading>`` now
 trains, and the variant's checkpoints are exactly what the default now trains.  Relabelling moves them
 to the folders those commands write, so ``ste-bench train`` and the sweep find them bound, instead of
@@ -28,7 +28,7 @@ destination exists.  ``scripts/check_reproduces.py`` on the moved folders checks
 Usage::
 
     .venv/bin/python scripts/relabel_training.py results/train/env1/gmm_ig_rl/short-seed0 ig_x1 \\
-        --why "issue 22: the information weight 10 became the default" [--dry-run]
+        --why "the information weight 10 became the default" [--dry-run]
 """
 
 from __future__ import annotations

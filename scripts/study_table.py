@@ -1,4 +1,4 @@
-"""The table of a controlled study (issue 10's CIG-RL study): one row per arm, each arm a set of results
+"""The table of a controlled study (the CIG-RL study of docs/cig_rl_study.md): one row per arm, each arm a set of results
 folders (one per training seed) evaluated on the SAME scenarios (a validation draw, `run --seed S`).
 
 Per arm: SR of each seed, the seed-pooled SR with its two-level interval (`pooled_success_rate`), the

@@ -7,7 +7,7 @@ filter and 300-step limit), its model as ``ste-bench train`` builds it, a warm-u
 then ``--rounds`` timed rounds of ``model.learn(--steps)``; the rate is steps / median round.  The
 agents are timed in turn, round by round (agent A round 1, agent B round 1, ...), so a load change
 on the machine stretches every agent alike.  ``cig_rl [SB3 step]`` is CIG-RL's default with SB3's own
-``SAC.train`` and rollout action (the reference of issue 25's ratio).
+``SAC.train`` and rollout action (the reference of the training benchmark's ratio).
 
 The costs: one training = the profile's env steps / the agent's rate (``short``: 150,000 steps;
 ``paper``: 80,000 episodes x the mean episode length of the committed ``short`` trainings of that agent

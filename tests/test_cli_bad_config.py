@@ -1,4 +1,4 @@
-"""Issue 8, bad config and bad planners: each case is the real CLI in a subprocess, and must give exit 2
+"""Bad config and bad planners: each case is the real CLI in a subprocess, and must give exit 2
 (or 1 where a planner's own code failed), ONE ``ste-bench: error:`` line naming the input, no traceback,
 and leave every file on disk as it was (a results folder made beforehand is snapshotted around it).
 

@@ -1,4 +1,4 @@
-"""Faults against `ste-bench run` as a user meets them (issue 8): failing planners with any number of
+"""Faults against `ste-bench run` as a user meets them: failing planners with any number of
 workers, two writers on one folder, kill -9 / SIGTERM.  Each asserts the exit code, the one stderr line,
 and that the files already on disk are unchanged.  Disks, names, pipes, checkpoints and `compare`:
 ``test_cli_faults_disk.py``."""

@@ -1,4 +1,4 @@
-"""Faults against `ste-bench run` as a user meets them (issue 8), second half: a read-only or full disk,
+"""Faults against `ste-bench run` as a user meets them, second half: a read-only or full disk,
 unsafe variant names, `summary | head`, a checkpoint from another env, `compare` of large runs.  Each
 asserts the exit code, the one stderr line, and that the files already on disk are unchanged."""
 

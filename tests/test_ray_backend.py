@@ -1,4 +1,4 @@
-"""The Ray backend (issue 14): its rows equal the local pool's row for row, a killed worker's task is
+"""The Ray backend: its rows equal the local pool's row for row, a killed worker's task is
 retried with no row lost or doubled, a deterministic failure fails once, and `run` / `sweep` take
 ``--backend ray``.  One local Ray of 2 CPUs for the whole module (starting Ray costs seconds)."""
 

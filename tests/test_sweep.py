@@ -1,4 +1,4 @@
-"""`ste-bench sweep` (issue 14): the spec format, the plan (train / evaluate / skip / unavailable /
+"""`ste-bench sweep`: the spec format, the plan (train / evaluate / skip / unavailable /
 failing, with estimated core-hours from measured rates), a smoke sweep that trains, evaluates, resumes
 and skips on the rerun, a bad cell that fails once while the others run, stale folders kept unless
 --rerun-stale, and the local backend never importing ray."""
@@ -47,7 +47,7 @@ def test_paper_spec_lists_every_table_cell():
     h8 = [c for c in spec.cells if c.variant == "h8"]
     assert h8 and all(c.config == {"n_headings": 8} for c in h8)
     learned = ("pc_dqn", "mvg_rddpg", "agdc", "aid_rl", "gmm_ig_rl", "cig_rl")
-    assert all(c.seeds == (0, 1, 2) for c in spec.cells if c.planner in learned and c.table == "III")  # issue 22
+    assert all(c.seeds == (0, 1, 2) for c in spec.cells if c.planner in learned and c.table == "III")
 
 
 @pytest.mark.parametrize("body, match", [

@@ -118,7 +118,7 @@ def test_a_better_profile_becomes_the_main_row(tmp_path):
 
 
 def test_a_main_row_never_pools_seeds_trained_under_two_protocols(tmp_path):
-    """Seed 1 retrained under issue 22's protocol (its agent config names env_rules): the main row is
+    """Seed 1 retrained under the training protocol (its agent config names env_rules): the main row is
     that seed alone, seed 0 (trained before) becomes an explanatory row, and the note names no main
     row of env1 as trained before the protocol."""
     import json

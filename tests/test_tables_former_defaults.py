@@ -1,5 +1,5 @@
 """Table III's rows of the former default rewards (``tables.FORMER_DEFAULTS``): folders trained as the
-variant that was the default before issue 22 (``pc_dqn mi_x1``) are pooled into their own labelled row,
+variant that was the default before the training protocol (``pc_dqn mi_x1``) are pooled into their own labelled row,
 never into the default's main row, and a suite without such folders shows neither the rows nor their
 note."""
 

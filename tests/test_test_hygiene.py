@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 from ste_bench import register, registered
@@ -111,3 +112,39 @@ def test_a_planner_registered_by_a_test_is_there_during_the_test():
 def test_and_gone_after_it():
     assert _PROBE not in registered()
     assert {"infotaxis", "entrotaxis", "cig_rl"} <= set(registered())
+
+
+# ----------------------------------------------------------------------------- no history in the code
+
+#: Where the project describes what is: the package, its docs, the README, the tests, the benchmarks, the
+#: scripts, the specs, the build.  History lives in commit messages and a method card's "Version history".
+_DESCRIBED_ROOTS = ("ste_bench", "docs", "tests", "benchmarks", "scripts", "paper_tables/specs", ".ci")
+DESCRIBED_FILES = sorted(
+    p for p in [*(f for d in _DESCRIBED_ROOTS for f in (ROOT / d).rglob("*")),
+                ROOT / "README.md", ROOT / "Makefile", ROOT / "pyproject.toml"]
+    if p.is_file() and p.suffix in {".py", ".md", ".toml", ".sh", ""} and "__pycache__" not in p.parts
+    and "data" not in p.relative_to(ROOT).parts)
+
+#: An issue number ("issue 22", "Issue #8", "issues 3 and 4"), or the work log's "the issue" / "this issue".
+_ISSUE_TALK = re.compile(r"\bissues? ?#?\d+|\b(?:the|this|that|an?) issue\b|\bissue's\b", re.IGNORECASE)
+
+
+def test_no_issue_numbers_or_work_log_talk_in_code_docs_or_tests():
+    assert len(DESCRIBED_FILES) > 150
+    found = [f"{p.relative_to(ROOT)}:{n}: {line.strip()}"
+             for p in DESCRIBED_FILES if p != Path(__file__)
+             for n, line in enumerate(p.read_text(encoding="utf-8", errors="replace").splitlines(), 1)
+             if _ISSUE_TALK.search(line)]
+    assert not found, "\n".join(found)
+
+
+def test_no_test_module_is_named_after_an_issue():
+    named = [p.name for p in TEST_FILES if re.search(r"issue|reliability_cases|item_?\d", p.stem)]
+    assert not named, named
+
+
+def test_the_issue_pattern_finds_what_it_is_for():
+    for text in ("issue 22's protocol", "Issue #8", "issues 3", "(item 1 of the issue)", "this issue's learner"):
+        assert _ISSUE_TALK.search(text), text
+    for text in ("a known issue with numba", "issued by the runner", "tissue 3"):
+        assert not _ISSUE_TALK.search(text), text

@@ -1,4 +1,4 @@
-"""Loading a checkpoint runs no code from it (issue 24, item 4), and every path to a checkpoint keeps
+"""Loading a checkpoint runs no code from it, and every path to a checkpoint keeps
 the other-env refusal (item 5).
 
 A payload is a pickled object whose ``__reduce__`` touches a marker file.  Placed in model.zip (the
@@ -207,7 +207,7 @@ def test_resuming_a_training_loads_its_model_through_the_same_safe_loader(tmp_pa
     d.parent.mkdir(parents=True)
     shutil.copytree(src, d)
     m = json.loads((d / ckpt.MANIFEST_NAME).read_text())
-    # Bound to today's default (the committed folder predates issue 22's protocol), so train resumes it.
+    # Bound to today's default (the committed folder predates the training protocol), so train resumes it.
     today = training_binding(CIGRL(), load_env("env1"), get_profile("short"), 0)
     (d / ckpt.MANIFEST_NAME).write_text(json.dumps({**m, **today, "status": "running"}))
     (d / ckpt.LOG_NAME).write_text((COMMITTED / ckpt.LOG_NAME).read_text())

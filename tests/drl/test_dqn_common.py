@@ -16,7 +16,7 @@ from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.gmm_ig_rl import GMMIGRL
 from ste_bench.agents.pc_dqn import PCDQN
 
-# Every DQN setting is recorded: the protocol fields of issue 22 (env_rules, exploration_steps,
+# Every DQN setting is recorded: the training protocol's fields (env_rules, exploration_steps,
 # mask_infeasible) too, so a manifest without them is one from before (DQNSettings.LEGACY_WHEN_ABSENT).
 # info_obs is recorded only when set (DQNSettings.RECORDED_WHEN_SET): the default folders keep their keys.
 DQN_KEYS = [f.name for f in dataclasses.fields(DQNSettings) if f.name != "info_obs"]

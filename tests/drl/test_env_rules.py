@@ -77,7 +77,7 @@ def test_empty_rules_keep_the_env_and_set_rules_replace_only_their_fields():
 
 @pytest.mark.parametrize("name", LEARNED)
 def test_default_configs_train_under_the_clip_rule_and_record_it(name):
-    """Issue 22's one boundary rule: every learned default trains (and is scored) under "clip"."""
+    """The training protocol's one boundary rule: every learned default trains (and is scored) under "clip"."""
     planner = planner_class(name)()
     assert planner.config_dict()["env_rules"]["boundary"] == "clip"
     profile = get_profile("short")

@@ -1,4 +1,4 @@
-"""Issue 22's training protocol, the default of every learned planner: the DQN agents choose only the
+"""The training protocol, the default of every learned planner: the DQN agents choose only the
 headings that stay inside (exploring and greedy, training and evaluation), MVG-RDDPG's exploration noise
 decays over a fixed number of env steps to a floor, and ``head_to_estimate`` never leaves the area."""
 
@@ -135,7 +135,7 @@ def test_mvg_rddpg_config_refuses_a_floor_above_the_start():
 # ---- head_to_estimate stays inside ----------------------------------------------------------------
 def test_head_to_estimate_never_leaves_the_area_and_without_stay_inside_it_does():
     """A wide jitter from a corner start sends many headings out; ``stay_inside`` turns each into the
-    nearest one that stays (the rows made before issue 22 had ``stay_inside=False``)."""
+    nearest one that stays (the rows made before the training protocol had ``stay_inside=False``)."""
     spec = CORNER.replace(max_steps=60)
     scenarios = frozen_eval_scenarios(spec)[:6]
     inside = [run_episode(make_planner("head_to_estimate", jitter=3.0), spec, s)["reason"] for s in scenarios]

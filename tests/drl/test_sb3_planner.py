@@ -113,7 +113,7 @@ def test_config_helpers_round_trip_and_name_the_bad_field():
     cfg = CIGRL.variant_config("wo_decoupled")
     as_json = json.loads(json.dumps(dataclasses.asdict(cfg)))
     assert config_from_dict(CIGRLConfig, as_json) == cfg
-    # An empty dict is a manifest from before issue 22's protocol: the suite's boundary rule.
+    # An empty dict is a manifest from before the training protocol: the suite's boundary rule.
     assert config_from_dict(CIGRLConfig, {}) == CIGRLConfig(env_rules=EnvRules())
     assert CIGRLConfig().env_rules == EnvRules(boundary="clip")
     with pytest.raises(TypeError, match="unexpected keyword argument 'from_the_future'"):

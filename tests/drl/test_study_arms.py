@@ -34,7 +34,7 @@ from ste_bench.sim.scenario import frozen_eval_scenarios
 
 SPEC = load_env("env1").replace(n_particles=150, max_steps=12)
 ACTIONS = (0.3, -0.7, 1.0, -1.0, 0.05, 0.5, -0.25, 0.9, -0.9, 0.0, 0.6, -0.4)
-#: A committed checkpoint trained before issue 22's protocol (the default's, archived when it was retrained).
+#: A committed checkpoint trained before the training protocol (the default's, archived when it was retrained).
 COMMITTED = Path(__file__).resolve().parents[2] / "results/pre_protocol/train/env1/cig_rl/short-seed0"
 # The default episode (train seed 3, scenario 0, ACTIONS) as the code computed it before the arms
 # existed (commit a589cc9): the step rewards and the sum of each observation.
@@ -98,7 +98,7 @@ def test_a_default_config_records_exactly_the_keys_of_the_committed_manifests():
     cfg = provenance.jsonable(CIGRL().config_dict())
     assert not {"gmm_features", "target_entropy", "ent_coef_init"} & set(cfg)
     assert "scale" not in cfg["reward"] and "inverse_target" not in cfg["curiosity"]
-    # The committed checkpoint predates issue 22's protocol: its keys are today's less env_rules (the
+    # The committed checkpoint predates the training protocol: its keys are today's less env_rules (the
     # one field recorded since, LEGACY_WHEN_ABSENT), and it rebuilds the suite's boundary rule.
     committed = json.loads((COMMITTED / "manifest.json").read_text())["agent_config"]  # committed: must exist
     assert {k: v for k, v in cfg.items() if k != "env_rules"} == committed

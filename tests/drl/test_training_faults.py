@@ -1,4 +1,4 @@
-"""Faults against `ste-bench train` (issue 24, items 3 and 7): a second writer into one training folder,
+"""Faults against `ste-bench train`: a second writer into one training folder,
 a full disk, a corrupt replay buffer and a symlinked log on resume.  Each asserts the exit code, the one
 stderr line naming the file, that no temporary file is left and that the manifest is not left "running".
 
