@@ -7,15 +7,19 @@ DEMO_AGENT ?= infotaxis
 DEMO_ENV   ?= 2
 DEMO_EPISODES ?= 40
 
-.PHONY: install demo test test-slow bench lint clean-cache clean-scratch tables figures results
+.PHONY: install warm demo test test-slow bench lint clean-cache clean-scratch tables figures results
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[dev,drl,ray]'
+	$(BIN)/python -m ste_bench.warm_kernels --quiet
 	touch $(STAMP)
 
-install: $(STAMP)  ## create .venv and install ste-bench with the dev, drl (torch 2.13.0 CPU) and ray extras
+install: $(STAMP)  ## create .venv, install ste-bench with the dev, drl (torch 2.13.0 CPU) and ray extras, compile the kernels
+
+warm: $(STAMP)  ## compile the Numba kernels into their cache again (after `make clean-cache` or a kernel edit)
+	$(BIN)/python -m ste_bench.warm_kernels
 
 demo: $(STAMP)  ## a short evaluation on the frozen env2 scenarios (results under results/_scratch/)
 	$(BIN)/ste-bench run --agent $(DEMO_AGENT) --env $(DEMO_ENV) --episodes $(DEMO_EPISODES) \

@@ -39,7 +39,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("checker", "report"),                                     # the contract test; tables, figures
     ("baselines",),                                            # training-free planners
     ("agents",),                                               # learned planners
-    ("sweep", "audit", "curve"),                               # table cells; reward audits; validation curves
+    ("sweep", "audit", "curve", "warm_kernels"),               # table cells; reward audits; validation curves; JIT cache
     ("cli",),                                                  # the command line
     ("__main__",),
 )

@@ -492,9 +492,9 @@ def fit_weighted_gmm(points_x, points_y, points_q, weights, n_components: int = 
     Raises:
         ValueError: mismatched or non-finite inputs, negative or all-zero weights, bad options.
     """
-    x = np.ascontiguousarray(points_x, dtype=np.float64)
-    y = np.ascontiguousarray(points_y, dtype=np.float64)
-    q = np.ascontiguousarray(points_q, dtype=np.float64)
+    # Read-only views whatever the caller passes: _em_kernel is then compiled once, for the read-only
+    # arrays a BeliefView hands out, not again for a caller's writable copies.
+    x, y, q = (readonly_view(np.ascontiguousarray(a, dtype=np.float64)) for a in (points_x, points_y, points_q))
     w = np.ascontiguousarray(weights, dtype=np.float64)
     if not (x.ndim == y.ndim == q.ndim == w.ndim == 1) or not (x.shape == y.shape == q.shape == w.shape):
         raise ValueError(f"points_x, points_y, points_q and weights must be 1-D of one length, got shapes "
@@ -508,8 +508,7 @@ def fit_weighted_gmm(points_x, points_y, points_q, weights, n_components: int = 
     total = w.sum()
     if not total > 0.0:
         raise ValueError("weights sum to zero")
-    # Always a fresh (writable) array: the kernel is then compiled once, not again for the read-only
-    # arrays a BeliefView hands out (only x, y, q may be read-only, and only _em_kernel sees those).
+    # Always a fresh (writable) array, for the same reason: one type for w whatever the caller passes.
     w = w / total
     n_comp = _integer("n_components", n_components, 1)
     n_iter = _integer("n_iter", n_iter, 0)
