@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -35,10 +36,51 @@ def _verdict(diff: list[float]) -> str:
     return f"not resolved, {diff[0]:+.1f} [{diff[1]:+.1f}, {diff[2]:+.1f}]"
 
 
+class BadAudit(ValueError):
+    """An audit file (or the folder of them) this table cannot read: the message names it."""
+
+
+#: What the table reads of each audit (``ste-bench audit --json``): key -> type.
+_AUDIT_KEYS = {"agent": str, "variant": str, "env": str, "gamma": (int, float), "behaviours": dict,
+               "ranking": list, "seed": int, "profile": str}
+_BEHAVIOURS = ("infotaxis", "head_to_estimate", "random_heading")
+_PAIRS = (("infotaxis", "head_to_estimate"), ("head_to_estimate", "random_heading"))
+
+
+def _triple(v) -> bool:
+    return isinstance(v, list) and len(v) == 3 and all(isinstance(x, int | float) for x in v)
+
+
+def read_audit(path: Path) -> dict:
+    """One audit JSON, checked for everything ``table`` reads; ``BadAudit`` naming the file otherwise."""
+    try:
+        a = json.loads(path.read_bytes().decode("utf-8"))
+    except OSError as err:
+        raise BadAudit(f"{path}: cannot be read ({err.strerror or err})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise BadAudit(f"{path} is not JSON ({err}); rewrite it with ste-bench audit --json {path}") from None
+    if not isinstance(a, dict):
+        raise BadAudit(f"{path} is a JSON {type(a).__name__}, not an audit object")
+    for key, kind in _AUDIT_KEYS.items():
+        if not isinstance(a.get(key), kind) or isinstance(a.get(key), bool):
+            raise BadAudit(f"{path}: {key!r} is missing or not a {getattr(kind, '__name__', 'number')}")
+    for name in _BEHAVIOURS:
+        b = a["behaviours"].get(name)
+        if not isinstance(b, dict) or not _triple(b.get("discounted")) or not isinstance(b.get("episodes"), int):
+            raise BadAudit(f"{path}: behaviours.{name} lacks 'discounted' [mean, lo, hi] or 'episodes'")
+    pairs = {(r.get("a"), r.get("b")): r.get("diff") for r in a["ranking"] if isinstance(r, dict)}
+    for pair in _PAIRS:
+        if not _triple(pairs.get(pair)):
+            raise BadAudit(f"{path}: ranking lacks the pair {pair[0]} > {pair[1]} with its 'diff' [mean, lo, hi]")
+    return a
+
+
 def table(folder: Path) -> str:
-    audits = [json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))]
+    if not folder.is_dir():
+        raise BadAudit(f"{folder} is not a folder of audits; pass the folder of ste-bench audit --json files")
+    audits = [read_audit(p) for p in sorted(folder.glob("*.json"))]
     if not audits:
-        raise SystemExit(f"audit_summary: no *.json in {folder}; run scripts/audit_rewards.sh first")
+        raise BadAudit(f"no *.json in {folder}; run scripts/audit_rewards.sh first")
     audits.sort(key=lambda a: (ORDER.index(a["agent"]) if a["agent"] in ORDER else 99, a["variant"] != "default",
                                a["variant"], a["env"]))
     head = ("agent", "reading", "env", "gamma", "Infotaxis", "head_to_estimate", "random_heading",
@@ -66,22 +108,41 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("folder", nargs="?", default=str(REPO / "results" / "audit"))
     ap.add_argument("--check", action="store_true", help="write nothing; exit 1 when the doc is stale")
+    ap.add_argument("--doc", default=str(DOC), help="the doc whose marked table is rewritten (default: %(default)s)")
     args = ap.parse_args(argv)
-    text = DOC.read_text()
+    doc = Path(args.doc)
+    try:
+        text = doc.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        print(f"audit_summary: {doc} cannot be read ({err}); pass --doc with the doc that holds the table",
+              file=sys.stderr)
+        return 2
     if BEGIN not in text or END not in text:
-        print(f"audit_summary: {DOC} has no {BEGIN} ... {END} markers", file=sys.stderr)
+        print(f"audit_summary: {doc} has no {BEGIN} ... {END} markers", file=sys.stderr)
         return 2
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
-    new = f"{head}{BEGIN}\n{table(Path(args.folder))}\n{END}{tail}"
+    try:
+        new = f"{head}{BEGIN}\n{table(Path(args.folder))}\n{END}{tail}"
+    except BadAudit as err:
+        print(f"audit_summary: {err}", file=sys.stderr)
+        return 2
     if args.check:
         if new != text:
-            print(f"audit_summary: {DOC} is stale; run scripts/audit_summary.py", file=sys.stderr)
+            print(f"audit_summary: {doc} is stale; run scripts/audit_summary.py", file=sys.stderr)
             return 1
         print("audit_summary: up to date")
         return 0
-    DOC.write_text(new)
-    print(f"audit_summary: wrote {DOC}")
+    # Written to a temporary file and renamed: a failed write leaves the doc as it was.
+    tmp = doc.with_name(f".{doc.name}.tmp")
+    try:
+        tmp.write_text(new, encoding="utf-8")
+        os.replace(tmp, doc)
+    except OSError as err:
+        tmp.unlink(missing_ok=True)
+        print(f"audit_summary: cannot write {doc} ({err.strerror or err}); it is unchanged", file=sys.stderr)
+        return 1
+    print(f"audit_summary: wrote {doc}")
     return 0
 
 

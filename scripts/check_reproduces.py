@@ -35,7 +35,6 @@ rebuilt, 2 on a usage error.  Run it before and after a refactoring that must no
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -80,7 +79,10 @@ def env_from_manifest(config: dict) -> EnvSpec:
     for key, value in spec.items():
         if isinstance(value, list):
             spec[key] = tuple(value)
-    env = EnvSpec(**spec)
+    try:
+        env = EnvSpec(**spec)
+    except (TypeError, ValueError) as err:
+        raise CannotRebuild(f"the recorded env spec does not build: {err}") from None
     if env.fingerprint() != config["env"]["fingerprint"]:
         raise CannotRebuild(f"env fingerprint {env.fingerprint()} != recorded {config['env']['fingerprint']}")
     return env
@@ -145,13 +147,35 @@ class OtherCPU(Exception):
     comparison is not meaningful here (the last digits of vectorised reductions differ by kind)."""
 
 
+def _manifest(folder: Path) -> dict:
+    """The folder's manifest with what a rebuild reads; ``CannotRebuild`` naming the file and what is wrong
+    (missing, not JSON, not a ste-bench manifest, a missing or mistyped key)."""
+    path = folder / records.MANIFEST_NAME
+    manifest = records.read_manifest(folder)
+    if manifest is None:
+        raise CannotRebuild(f"{path} is missing: this folder was not written by ste-bench run")
+    config = manifest["config"]
+    runs = manifest.get("runs")
+    if not isinstance(runs, list) or not runs or not isinstance(runs[-1], dict):
+        raise CannotRebuild(f"{path}: 'runs' must be a non-empty list of run records")
+    for key, kind in (("env", dict), ("scenarios", dict), ("planner", dict), ("variant", str)):
+        if not isinstance(config.get(key), kind):
+            raise CannotRebuild(f"{path}: config.{key} is missing or not a {kind.__name__}")
+    for key in ("spec", "fingerprint"):
+        if key not in config["env"]:
+            raise CannotRebuild(f"{path}: config.env.{key} is missing")
+    if not isinstance(config["env"]["spec"], dict):
+        raise CannotRebuild(f"{path}: config.env.spec is not a table")
+    return manifest
+
+
 def check_folder(folder: Path, k: int, ids: list[int] | None, out=sys.stdout) -> tuple[int, int]:
     """Re-run ``k`` sampled rows (or ``ids``) of ``folder``; returns (rows compared, rows differing).
 
     Raises ``OtherCPU`` when the folder's last run recorded a CPU kind other than this machine's (a
     folder made before the kind was recorded is compared)."""
-    manifest = json.loads((folder / records.MANIFEST_NAME).read_text())
-    made_on = (manifest.get("runs") or [{}])[-1].get("versions", {}).get("cpu")
+    manifest = _manifest(folder)
+    made_on = manifest["runs"][-1].get("versions", {}).get("cpu")
     if made_on is not None and made_on != cpu_kind():
         raise OtherCPU(f"made on {made_on}, this machine is {cpu_kind()}; re-score it here with "
                        "scripts/rescore.py to compare")
@@ -217,6 +241,11 @@ def main(argv: list[str] | None = None) -> int:
             continue
         except (CannotRebuild, records.ResultsError, ValueError) as err:
             print(f"{folder}: CANNOT CHECK: {err}")
+            failed.append(str(folder))
+            continue
+        except (KeyError, TypeError, AttributeError) as err:  # a manifest entry of the wrong shape
+            print(f"{folder}: CANNOT CHECK: {folder / records.MANIFEST_NAME} has a missing or mistyped entry "
+                  f"({type(err).__name__}: {err})")
             failed.append(str(folder))
             continue
         total += n
