@@ -22,8 +22,14 @@ script refuses.  What it rewrites:
 * ``results/move_stats.csv``: a moved folder's line follows it (its csv sha256 recomputed: the moves
   replayed are the same).
 
-Each rewritten manifest gets a ``relabelled`` note (from, to, why).  Nothing is moved when a
-destination exists.  ``scripts/check_reproduces.py`` on the moved folders checks the result.
+Each rewritten manifest gets a ``relabelled`` note (from, to, why).  ``scripts/check_reproduces.py`` on
+the moved folders checks the result.
+
+All or nothing: every input is read and checked before anything moves (the training folder must be a
+real folder under ``<results>/train/``, every results manifest and rows file readable, ``move_stats.csv``
+parseable, no destination existing), the new files are written beside the old ones, and then every
+change is a rename, undone in reverse order if one fails.  A corrupt input is one line naming the file
+(exit status 1), a bad argument exit status 2.
 
 Usage::
 
@@ -38,8 +44,7 @@ import csv
 import dataclasses
 import hashlib
 import io
-import json
-import shutil
+import os
 import sys
 from pathlib import Path
 
@@ -48,7 +53,7 @@ from ste_bench.agents.common.binding import training_dir
 from ste_bench.agents.common.checkpoint import MANIFEST_NAME, CheckpointError, read_manifest, results_label
 from ste_bench.agents.common.configs import config_to_dict
 from ste_bench.registry import planner_class
-from ste_bench.report.move_stats import read_move_stats, write_move_stats
+from ste_bench.report.move_stats import MOVE_STATS_NAME, move_stats_text, read_move_stats
 from ste_bench.runner import records
 
 REPO = Path(__file__).resolve().parent.parent
@@ -56,7 +61,12 @@ SKIPPED_TOP = ("train", "_scratch", "pre_protocol")
 
 
 class RelabelError(Exception):
-    """A relabel that would change more than the label, or would overwrite something."""
+    """A relabel that would change more than the label, would overwrite something, or cannot be done
+    whole (exit status 1; nothing moved)."""
+
+
+class UsageError(RelabelError):
+    """An argument that names no training folder of the results root (exit status 2)."""
 
 
 def _relabel_rows(csv_path: Path, old: str, new: str) -> str:
@@ -84,17 +94,133 @@ def _relabel_rows(csv_path: Path, old: str, new: str) -> str:
     return new_text
 
 
+def _results_manifest(path: Path) -> dict | None:
+    """A results folder's manifest when it names a checkpoint (its ``config.planner.config.checkpoint`` a
+    table), else None; ``RelabelError`` naming the file when it cannot be read."""
+    try:
+        m = records.read_manifest(path.parent)
+    except records.ResultsError as err:
+        raise RelabelError(f"{err}; a relabel reads every results manifest: repair or move it first") from None
+    planner = (m or {}).get("config", {}).get("planner")
+    cfg = planner.get("config") if isinstance(planner, dict) else None
+    return m if isinstance(cfg, dict) and isinstance(cfg.get("checkpoint"), dict) else None
+
+
+def _shape(m: dict, where: Path) -> tuple[str, str, str]:
+    """(variant label, env name, planner name) of a results manifest; ``RelabelError`` naming the file."""
+    try:
+        config = m["config"]
+        label, env, planner = config["variant"], config["env"]["spec"]["name"], config["planner"]["name"]
+        runs = m["runs"]
+    except (KeyError, TypeError):
+        raise RelabelError(f"{where}: lacks config.variant, config.env.spec.name, config.planner.name or runs; "
+                           "a relabel rewrites them: repair it first") from None
+    if not (isinstance(label, str) and isinstance(env, str) and isinstance(planner, str) and isinstance(runs, list)):
+        raise RelabelError(f"{where}: config.variant, env and planner names must be strings and runs a list")
+    return label, env, planner
+
+
+class _Journal:
+    """The renames of one relabel, undone in reverse order when one fails: all or nothing.
+
+    New contents are written beside the originals first (``stage``), where a full disk or a read-only
+    folder can still refuse them with nothing changed; after that every change is a rename on one
+    filesystem (``os.rename``: atomic, needs no space), and a replaced file's original is kept under a
+    ``.relabel-orig`` name until every rename has succeeded."""
+
+    NEW, ORIG = ".relabel-new", ".relabel-orig"
+
+    def __init__(self):
+        self.staged: list[Path] = []
+        self.renames: list[tuple[Path, Path]] = []
+        self.originals: list[Path] = []
+        self.made: list[Path] = []
+
+    def makedirs(self, folder: Path) -> None:
+        """``folder`` and its missing parents, removed again by ``discard``."""
+        missing = [p for p in (folder, *folder.parents) if not p.exists()]
+        for p in reversed(missing):
+            p.mkdir()
+            self.made.append(p)
+
+    def stage(self, path: Path, text: str) -> None:
+        tmp = path.with_name(f".{path.name}{self.NEW}")
+        self.staged.append(tmp)
+        with tmp.open("w", newline="") as fh:  # byte for byte: no newline translation
+            fh.write(text)
+
+    def rename(self, src: Path, dst: Path) -> None:
+        os.rename(src, dst)
+        self.renames.append((src, dst))
+
+    def replace_file(self, path: Path) -> None:
+        """``path`` gets the contents staged for it (under its folder's current name)."""
+        orig = path.with_name(f".{path.name}{self.ORIG}")
+        self.rename(path, orig)
+        self.originals.append(orig)
+        self.rename(path.with_name(f".{path.name}{self.NEW}"), path)
+
+    def rollback(self) -> None:
+        for src, dst in reversed(self.renames):
+            os.rename(dst, src)
+        self.renames.clear()
+        self.discard()
+
+    def discard(self) -> None:
+        for tmp in self.staged:
+            tmp.unlink(missing_ok=True)
+        for folder in reversed(self.made):
+            folder.rmdir()
+        self.made.clear()
+
+    def finish(self) -> None:
+        for orig in self.originals:
+            orig.unlink()
+
+
+def _check_places(train_dir: Path, results_root: Path) -> tuple[Path, Path]:
+    """(train_dir, results_root) resolved; ``UsageError`` unless train_dir is a real folder (not a link)
+    under results_root/train and results_root a folder."""
+    if not results_root.is_dir():
+        raise UsageError(f"--results {results_root} is not a folder; pass the results root the training lies in")
+    if train_dir.is_symlink():
+        raise UsageError(f"{train_dir} is a symbolic link; pass the training folder it points to")
+    if not train_dir.is_dir():
+        raise UsageError(f"{train_dir} is not a folder; pass "
+                         "results/train/<env>/<agent>[__<variant>]/<profile>-seed<S>")
+    root, folder = results_root.resolve(), train_dir.resolve()
+    if not folder.is_relative_to(root / "train") or folder.parent.parent.parent != root / "train":
+        raise UsageError(f"{train_dir} is not a training folder of --results {results_root} "
+                         "(<results>/train/<env>/<agent>[__<variant>]/<profile>-seed<S>)")
+    return folder, root
+
+
+def _check_writable(folders: list[Path]) -> None:
+    for folder in folders:
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise RelabelError(f"{folder} is not writable; a relabel renames in it: nothing was moved")
+
+
 def relabel(train_dir: Path, new_variant: str, why: str, results_root: Path, dry_run: bool) -> list[str]:
-    """Relabel one training folder and its results folders; returns what was (or would be) done."""
+    """Relabel one training folder and its results folders; returns what was (or would be) done.
+
+    Everything is read and checked first (manifests, rows, move stats, destinations, permissions), the
+    new files are written beside the old, then every change is a rename, undone if one fails."""
+    train_dir, results_root = _check_places(train_dir, results_root)
     manifest = read_manifest(train_dir)
     if manifest is None:
         raise RelabelError(f"{train_dir} has no manifest.json; give a training folder made by `ste-bench train`")
-    agent, env, seed = manifest["agent"], manifest["env"]["name"], manifest["seed"]
-    profile, old_variant = manifest["profile"]["name"], manifest.get("variant", "default")
+    try:
+        agent, env, seed = manifest["agent"], manifest["env"]["name"], manifest["seed"]
+        profile, old_variant = manifest["profile"]["name"], manifest.get("variant", "default")
+        sha, agent_config = manifest["model_sha256"], manifest["agent_config"]
+    except (KeyError, TypeError):
+        raise RelabelError(f"{train_dir / MANIFEST_NAME}: lacks agent, env.name, seed, profile.name, model_sha256 "
+                           "or agent_config; restore it from git") from None
     cls = planner_class(agent)
     wanted = provenance.jsonable(config_to_dict(cls.variant_config(new_variant)))
-    if wanted != manifest["agent_config"]:
-        diff = records.first_difference(manifest["agent_config"], wanted)
+    if wanted != agent_config:
+        diff = records.first_difference(agent_config, wanted)
         raise RelabelError(f"{train_dir}: variant {new_variant!r} of {agent} is not the config this checkpoint "
                            f"trained with (first difference: agent_config.{diff}); relabelling would lie")
     new_train = training_dir(results_root, env, agent, new_variant, profile, seed)
@@ -103,56 +229,71 @@ def relabel(train_dir: Path, new_variant: str, why: str, results_root: Path, dry
     new_manifest = {**manifest, "variant": new_variant}
     note = {"from": old_variant, "to": new_variant, "why": why}
     new_manifest["relabelled"] = note
-    sha = manifest["model_sha256"]
     done = [f"train {train_dir} -> {new_train}"]
     moves = []
     old_label, new_label = results_label(manifest, env), results_label(new_manifest, env)
     for mf in sorted(results_root.glob(f"**/{records.MANIFEST_NAME}")):
-        rel = mf.relative_to(results_root)
-        if rel.parts[0] in SKIPPED_TOP:
+        if mf.relative_to(results_root).parts[0] in SKIPPED_TOP:
             continue
-        m = json.loads(mf.read_text())
-        planner_cfg = m.get("config", {}).get("planner", {}).get("config", {})
-        if not isinstance(planner_cfg.get("checkpoint"), dict) or planner_cfg["checkpoint"].get("model_sha256") != sha:
+        m = _results_manifest(mf)
+        if m is None or m["config"]["planner"]["config"]["checkpoint"].get("model_sha256") != sha:
             continue
-        label = m["config"]["variant"]
+        label, env_name, planner_name = _shape(m, mf)
         if not label.startswith(old_label):
             raise RelabelError(f"{mf.parent}: label {label!r} does not start with {old_label!r}")
         label_new = new_label + label[len(old_label):]
-        folder_new = records.run_dir(mf.parent.parent.parent, m["config"]["env"]["spec"]["name"],
-                                     m["config"]["planner"]["name"], label_new)
+        folder_new = records.run_dir(mf.parent.parent.parent, env_name, planner_name, label_new)
         if folder_new.exists():
             raise RelabelError(f"{folder_new} exists; move it away first")
         moves.append((mf.parent, folder_new, m, label, label_new))
         done.append(f"results {mf.parent} -> {folder_new}")
+    stats = read_move_stats(results_root)  # a corrupt file: one line naming it, before anything moves
+    csv_texts = [_relabel_rows(old / records.CSV_NAME, lab, lab_new) for old, _, _, lab, lab_new in moves]
     if dry_run:
         return done
-    # rewrite everything first in memory, so a refusal leaves the files as they were
-    rewritten = [(old, new, m, lab, lab_new, _relabel_rows(old / records.CSV_NAME, lab, lab_new))
-                 for old, new, m, lab, lab_new in moves]
-    new_train.parent.mkdir(parents=True, exist_ok=True)
-    shutil.move(str(train_dir), str(new_train))
-    provenance.write_json_atomic(new_train / MANIFEST_NAME, new_manifest)
-    ckpt = str(new_train.resolve().relative_to(REPO)) if new_train.resolve().is_relative_to(REPO) else str(new_train)
-    stats = read_move_stats(results_root)
-    for old, new, m, _, lab_new, csv_text in rewritten:
+    ckpt = str(new_train.relative_to(REPO)) if new_train.is_relative_to(REPO) else str(new_train)
+    staged_manifests = []
+    for (old, new, m, _, lab_new), csv_text in zip(moves, csv_texts, strict=True):
         m["config"]["variant"] = lab_new
         m["config"]["planner"]["config"]["variant"] = new_variant
         for run in m["runs"]:
-            if "checkpoint" in run.get("planner_config_given", {}):
+            if isinstance(run, dict) and "checkpoint" in run.get("planner_config_given", {}):
                 run["planner_config_given"]["checkpoint"] = ckpt
         m["relabelled"] = note
-        shutil.move(str(old), str(new))
-        with (new / records.CSV_NAME).open("w", newline="") as fh:
-            fh.write(csv_text)
-        records.write_manifest(new, m)
         line = stats.pop(str(old.relative_to(results_root)), None)
         if line is not None:  # the replayed moves are the same; only the rows' sha256 follows the label
             key = str(new.relative_to(results_root))
-            digest = hashlib.sha256((new / records.CSV_NAME).read_bytes()).hexdigest()
-            stats[key] = dataclasses.replace(line, folder=key, csv_sha256=digest)
-    if stats:
-        write_move_stats(results_root, stats)
+            stats[key] = dataclasses.replace(line, folder=key,
+                                             csv_sha256=hashlib.sha256(csv_text.encode()).hexdigest())
+        staged_manifests.append(m)
+    _check_writable([train_dir, train_dir.parent, results_root,
+                     *(f for old, new, *_ in moves for f in (old, old.parent, new.parent))])
+    journal = _Journal()
+    stats_path = results_root / MOVE_STATS_NAME
+    try:
+        journal.makedirs(new_train.parent)
+        journal.stage(train_dir / MANIFEST_NAME, provenance.json_text(new_manifest))
+        for (old, *_), m, csv_text in zip(moves, staged_manifests, csv_texts, strict=True):
+            journal.stage(old / records.MANIFEST_NAME, provenance.json_text(m))
+            journal.stage(old / records.CSV_NAME, csv_text)
+        if moves and stats_path.exists():
+            journal.stage(stats_path, move_stats_text(stats))
+    except OSError as err:
+        journal.discard()
+        raise RelabelError(f"cannot write {err.filename} ({err.strerror}); nothing was moved") from None
+    try:
+        journal.rename(train_dir, new_train)
+        journal.replace_file(new_train / MANIFEST_NAME)
+        for old, new, *_ in moves:
+            journal.rename(old, new)
+            journal.replace_file(new / records.MANIFEST_NAME)
+            journal.replace_file(new / records.CSV_NAME)
+        if moves and stats_path.exists():
+            journal.replace_file(stats_path)
+    except OSError as err:
+        journal.rollback()
+        raise RelabelError(f"cannot rename {err.filename} ({err.strerror}); every change was undone") from None
+    journal.finish()
     return done
 
 
@@ -167,7 +308,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         for line in relabel(args.train_dir, args.new_variant, args.why, args.results, args.dry_run):
             print(("would move " if args.dry_run else "moved ") + line)
-    except (RelabelError, CheckpointError, FileNotFoundError, KeyError, ValueError) as exc:
+    except UsageError as exc:
+        print(f"relabel_training: {exc}", file=sys.stderr)
+        return 2
+    except (RelabelError, CheckpointError, ValueError) as exc:
         print(f"relabel_training: {exc}", file=sys.stderr)
         return 1
     return 0

@@ -95,7 +95,12 @@ def write_json_atomic(path: str | Path, data: dict) -> None:
     Raises:
         OSError: the folder is read-only, the disk is full, ...; the temp file is removed first.
     """
-    write_text_atomic(path, json.dumps(data, indent=2, sort_keys=False, default=str) + "\n")
+    write_text_atomic(path, json_text(data))
+
+
+def json_text(data: dict) -> str:
+    """The text ``write_json_atomic`` writes for ``data`` (indented JSON, a final newline)."""
+    return json.dumps(data, indent=2, sort_keys=False, default=str) + "\n"
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:

@@ -17,6 +17,7 @@ edge, or refused) is no move and pairs with nothing.
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -95,20 +96,26 @@ def read_move_stats(root: str | Path) -> dict[str, MoveStats]:
     return out
 
 
+def move_stats_text(stats: dict[str, MoveStats]) -> str:
+    """The text of a ``move_stats.csv`` holding ``stats`` (by folder), sorted by folder."""
+    out = io.StringIO()
+    w = csv.writer(out)
+    w.writerow(COLUMNS)
+    for key in sorted(stats):
+        s = stats[key]
+        w.writerow([s.folder, s.csv_sha256, *(" ".join(map(str, v)) for v in (s.scenario_ids, s.pairs, s.reversals))])
+    return out.getvalue()
+
+
 def write_move_stats(root: str | Path, stats: dict[str, MoveStats]) -> Path:
     """Write ``stats`` (by folder) to ``root/move_stats.csv``, sorted by folder, atomically."""
     path = Path(root) / MOVE_STATS_NAME
     tmp = path.with_name(path.name + ".tmp")
     with tmp.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(COLUMNS)
-        for key in sorted(stats):
-            s = stats[key]
-            w.writerow([s.folder, s.csv_sha256, *(" ".join(map(str, v)) for v in (s.scenario_ids, s.pairs,
-                                                                                   s.reversals))])
+        fh.write(move_stats_text(stats))
     tmp.replace(path)
     return path
 
 
-__all__ = ["COLUMNS", "MOVE_STATS_NAME", "REVERSAL_DEG", "MoveStats", "read_move_stats", "reversal_counts",
-           "write_move_stats"]
+__all__ = ["COLUMNS", "MOVE_STATS_NAME", "REVERSAL_DEG", "MoveStats", "move_stats_text", "read_move_stats",
+           "reversal_counts", "write_move_stats"]

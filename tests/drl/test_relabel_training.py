@@ -89,3 +89,114 @@ def test_a_relabel_onto_an_existing_folder_is_refused(suite):
     with pytest.raises(relabel_training.RelabelError, match="exists; move it away first"):
         relabel_training.relabel(train, "mi_x30", "a test", root, dry_run=False)
     assert train.exists()
+
+
+# ----------------------------------------------------------------------------- all or nothing
+
+def _tree(root: Path) -> dict[str, str]:
+    """relative path -> sha256 of every file and "dir" for every folder below ``root``."""
+    return {str(p.relative_to(root)): ("dir" if p.is_dir() else hashlib.sha256(p.read_bytes()).hexdigest())
+            for p in sorted(root.rglob("*"))}
+
+
+def _main(capsys, *args) -> tuple[int, str]:
+    rc = relabel_training.main([str(a) for a in args])
+    err = capsys.readouterr().err
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert len(lines) <= 1 and "Traceback" not in err, err
+    return rc, lines[0] if lines else ""
+
+
+@pytest.mark.parametrize("case", ["no results root", "results root a file", "train dir outside the root",
+                                  "train dir missing", "train dir a link"])
+def test_a_bad_argument_is_rc_2_in_one_line_and_moves_nothing(suite, tmp_path, capsys, case):
+    root, train, _ = suite
+    results, target = root, train
+    if case == "no results root":
+        results = tmp_path / "nope"
+    elif case == "results root a file":
+        results = tmp_path / "a_file"
+        results.write_text("x")
+    elif case == "train dir outside the root":
+        target = tmp_path / "elsewhere" / "smoke-seed0"
+        shutil.copytree(train, target)
+    elif case == "train dir missing":
+        target = train.parent / "smoke-seed9"
+    else:
+        target = tmp_path / "link"
+        target.symlink_to(train)
+    before = _tree(tmp_path)
+    rc, line = _main(capsys, target, "mi_x30", "--why", "a test", "--results", results)
+    assert rc == 2 and line.startswith("relabel_training: "), line
+    assert _tree(tmp_path) == before
+
+
+def test_a_dot_train_dir_relabels_the_folder_it_names(suite, monkeypatch, capsys):
+    root, train, folder = suite
+    monkeypatch.chdir(train)
+    rc, line = _main(capsys, ".", "mi_x30", "--why", "a test", "--results", root)
+    assert rc == 0 and line == ""
+    assert (root / "train" / "env1" / "pc_dqn__mi_x30" / "smoke-seed0" / "manifest.json").is_file()
+    assert not train.exists() and not folder.exists()
+
+
+CORRUPT = {
+    "move stats": (lambda root, train, folder: root / "move_stats.csv", "folder,csv_sha256\nx,y\n", "move_stats.csv"),
+    "results manifest a list": (lambda root, train, folder: folder / "manifest.json", "[1]", "manifest.json"),
+    "results manifest truncated": (lambda root, train, folder: folder / "manifest.json", '{"config": {',
+                                   "manifest.json"),
+    "results manifest without runs": (lambda root, train, folder: folder / "manifest.json", None, "lacks"),
+    "training manifest truncated": (lambda root, train, folder: train / "manifest.json", '{"schema', "manifest.json"),
+    "training manifest without agent_config": (lambda root, train, folder: train / "manifest.json", None, "lacks"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CORRUPT))
+def test_a_corrupt_input_is_one_line_naming_it_and_moves_nothing(suite, capsys, case):
+    root, train, folder = suite
+    where, text, expected = CORRUPT[case]
+    path = where(root, train, folder)
+    if text is None:  # drop a key the relabel rewrites
+        data = json.loads(path.read_text())
+        data.pop("runs" if "runs" in case else "agent_config")
+        text = json.dumps(data)
+    path.write_text(text)
+    before = _tree(root)
+    rc, line = _main(capsys, train, "mi_x30", "--why", "a test", "--results", root)
+    assert rc == 1 and expected in line and str(path.parent) in line, line
+    assert _tree(root) == before
+
+
+def test_a_full_disk_while_staging_moves_nothing_and_leaves_no_temporary_file(suite, monkeypatch, capsys):
+    root, train, _ = suite
+    before = _tree(root)
+    real_open = Path.open
+
+    def full(self, *a, **k):
+        if self.name.endswith(".relabel-new") and "episodes" in self.name:
+            raise OSError(28, "No space left on device", str(self))
+        return real_open(self, *a, **k)
+
+    monkeypatch.setattr(Path, "open", full)
+    rc, line = _main(capsys, train, "mi_x30", "--why", "a test", "--results", root)
+    assert rc == 1 and "No space left on device" in line and "nothing was moved" in line, line
+    assert _tree(root) == before
+
+
+@pytest.mark.parametrize("fail_at", [1, 3, 6, 8])
+def test_a_rename_failing_midway_undoes_every_change(suite, monkeypatch, capsys, fail_at):
+    root, train, _ = suite
+    before = _tree(root)
+    real_rename = relabel_training.os.rename
+    calls = []
+
+    def flaky(src, dst):
+        calls.append(src)
+        if len(calls) == fail_at:
+            raise OSError(30, "Read-only file system", str(src))
+        return real_rename(src, dst)
+
+    monkeypatch.setattr(relabel_training.os, "rename", flaky)
+    rc, line = _main(capsys, train, "mi_x30", "--why", "a test", "--results", root)
+    assert rc == 1 and "every change was undone" in line, line
+    assert _tree(root) == before
