@@ -15,6 +15,7 @@ results manifest and a training manifest record the same facts in the same way.
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import platform
@@ -92,10 +93,55 @@ def jsonable(obj):
 def write_json_atomic(path: str | Path, data: dict) -> None:
     """Write ``data`` as JSON atomically (temp file + rename) so a kill never leaves half a file.
 
+    When the disk is full and a reserve lies beside ``path`` (``reserve_space``), the reserve is given
+    up and the write tried once more: the last word of a run on a full disk still reaches its manifest.
+
     Raises:
-        OSError: the folder is read-only, the disk is full, ...; the temp file is removed first.
+        OSError: the folder is read-only, the disk is full (and no reserve frees enough), ...; the temp
+            file is removed first.
     """
-    write_text_atomic(path, json_text(data))
+    text = json_text(data)
+    try:
+        write_text_atomic(path, text)
+    except OSError as err:
+        reserve = reserve_path(path)
+        if err.errno not in (errno.ENOSPC, errno.EDQUOT) or not reserve.exists():
+            raise
+        reserve.unlink()
+        write_text_atomic(path, text)
+
+
+#: Bytes a reserve holds beyond the manifest it is for: what a run adds by its end (status, times, counts,
+#: a training's snapshot table).
+RESERVE_MARGIN = 16384
+
+
+def reserve_path(path: str | Path) -> Path:
+    """The hidden file beside ``path`` that holds its reserve (``reserve_space``)."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.reserve")
+
+
+def reserve_space(path: str | Path, data: dict) -> None:
+    """Hold the space the manifest ``path`` will need at the end of a run: a hidden file of its size
+    plus ``RESERVE_MARGIN`` bytes, given up by ``write_json_atomic`` when the disk is full (so a run
+    that filled the disk can still stamp itself failed) and by ``release_space`` at the run's end.
+
+    Raises:
+        OSError: the disk is already too full to hold it (nothing is left behind).
+    """
+    reserve = reserve_path(path)
+    try:
+        with open(reserve, "wb") as fh:
+            fh.write(b"\0" * (len(json_text(data).encode()) + RESERVE_MARGIN))
+    except OSError as err:
+        reserve.unlink(missing_ok=True)
+        raise OSError(err.errno, err.strerror or str(err), str(reserve)) from err
+
+
+def release_space(path: str | Path) -> None:
+    """Remove the reserve beside ``path``, if any."""
+    reserve_path(path).unlink(missing_ok=True)
 
 
 def json_text(data: dict) -> str:

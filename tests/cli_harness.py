@@ -16,6 +16,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+import pytest
+
 from ste_bench.runner import records
 from ste_bench.runner.episode import TIMING_COLUMNS
 
@@ -94,3 +96,20 @@ def one_error_line(result: CliResult, *must_contain: str) -> str:
 def rows_without_timings(folder: str | Path):
     """The rows of a results folder (a DataFrame) without the timing columns."""
     return records.load_results(folder).drop(columns=list(TIMING_COLUMNS))
+
+
+def run_on_small_disk(disk: Path, size: str, cmd: list[str], copy_to: Path, timeout: int = 300):
+    """``cmd`` with its cwd ``disk`` on a tmpfs of ``size`` (e.g. "64k"), mounted in a private mount
+    namespace (``unshare -m``, as root), so it meets a real full disk (ENOSPC); what the tmpfs held at the
+    end is copied to ``copy_to`` (the mount is gone with the namespace).  Skips where no namespace can be
+    made."""
+    script = ('mount -t tmpfs -o size="$1" tmpfs "$0" && cd "$0" && shift && "$@"; rc=$?; '
+              'cp -a "$0"/. "$COPY_TO"/; exit $rc')
+    probe = subprocess.run(["unshare", "-m", "sh", "-c", 'mount -t tmpfs -o size=4k tmpfs "$0"', str(disk)],
+                           capture_output=True)
+    if os.geteuid() != 0 or probe.returncode != 0:
+        pytest.skip("needs root and mount namespaces to give a command a small real disk")
+    copy_to.mkdir(parents=True, exist_ok=True)
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "COPY_TO": str(copy_to)}
+    return subprocess.run(["unshare", "-m", "sh", "-c", script, str(disk), size, *cmd], capture_output=True,
+                          text=True, timeout=timeout, env=env)

@@ -19,7 +19,7 @@ from ste_bench import load_env
 from ste_bench.runner import records
 
 from .cli_faults_common import FAST, T, run_fast
-from .cli_harness import ROOT, one_error_line, run_cli, snapshot
+from .cli_harness import ROOT, one_error_line, run_cli, run_on_small_disk, snapshot
 
 
 @pytest.fixture(scope="module")
@@ -170,3 +170,22 @@ def test_compare_of_two_large_runs_gives_a_finite_exact_p(tmp_path):
     from scipy.stats import binomtest
 
     assert p == pytest.approx(binomtest(500, 1600, 0.5).pvalue, rel=1e-2)
+
+
+def test_a_run_that_fills_the_disk_ends_failed_with_its_rows_counted_and_no_reserve_left(tmp_path):
+    """A real full disk (a 96 KiB tmpfs): the rows fill it, the run ends in one line, and its record says
+    "failed" with the rows it kept, written with the space reserved for that last stamp."""
+    disk, after = tmp_path / "disk", tmp_path / "after"
+    disk.mkdir()
+    cmd = [sys.executable, "-m", "ste_bench.cli", "run", "--agent", T + "Circler", "--episodes", "1000",
+           "--workers", "1", "--out", "R", *FAST]
+    p = run_on_small_disk(disk, "96k", cmd, after)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode != 0 and "Traceback" not in p.stderr and len(lines) == 1, p.stderr
+    assert "episodes.csv" in lines[0] and ("disk full" in lines[0] or "No space left" in lines[0]), lines[0]
+    d = after / "R" / "env1" / "circler"
+    manifest = json.loads((d / records.MANIFEST_NAME).read_text())
+    last = manifest["runs"][-1]
+    rows = records.load_results(d)
+    assert last["status"] == "failed" and 0 < last["n_new"] == len(rows) < 1000, last
+    assert not list(d.glob(".*.reserve")) and not list(d.glob("*.tmp"))

@@ -29,7 +29,16 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from ..names import check_name
-from ..provenance import git_commit, jsonable, now_iso, read_json_file, versions, write_json_atomic
+from ..provenance import (
+    git_commit,
+    jsonable,
+    now_iso,
+    read_json_file,
+    release_space,
+    reserve_space,
+    versions,
+    write_json_atomic,
+)
 from . import rows
 from .rows import (  # noqa: F401  (re-exported: the results API in one place)
     CSV_NAME,
@@ -243,13 +252,21 @@ def prepare_run_dir(directory: str | Path, config: dict, record: dict, repair: b
         manifest = {"config": config, "runs": []}
     _stamp_interrupted(manifest)
     manifest.setdefault("runs", []).append(record)
-    write_manifest(d, manifest)
+    # The space the run's last stamp needs, held until finish_run: a run that fills the disk still ends
+    # "failed", never "running".
+    reserve_space(d / MANIFEST_NAME, manifest)
+    try:
+        write_manifest(d, manifest)
+    except OSError:
+        release_space(d / MANIFEST_NAME)
+        raise
     if not csv_path.exists():
         try:
             with open(csv_path, "x", encoding="utf-8", newline="") as f:
                 f.write(HEADER_LINE)
         except OSError:
             csv_path.unlink(missing_ok=True)  # a half-written header would make the folder unusable
+            finish_run(d, "failed", 0)  # never a record left "running"
             raise
     return done
 
@@ -261,7 +278,8 @@ def finish_run(directory: str | Path, status: str, n_new: int) -> None:
     if manifest is None or not manifest.get("runs"):
         return
     manifest["runs"][-1].update(finished=now_iso(), status=status, n_new=n_new)
-    write_manifest(d, manifest)
+    write_manifest(d, manifest)  # on a full disk, with the space prepare_run_dir reserved
+    release_space(d / MANIFEST_NAME)
 
 
 # ----------------------------------------------------------------------------- loading

@@ -73,10 +73,15 @@ class RowWriter:
         data = format_row(row).encode("utf-8")
         # O_APPEND + one write(): the line lands whole or (on a kill mid-call) truncated at the end.
         try:
+            start = os.fstat(self._fd).st_size
             n = os.write(self._fd, data)
         except OSError as err:
             raise OSError(err.errno, err.strerror or str(err), str(self.path)) from err
         if n != len(data):  # short writes on regular files mean a full disk (or a file size limit)
+            try:  # the part-line goes again (truncating needs no space): the file keeps whole rows only
+                os.ftruncate(self._fd, start)
+            except OSError:
+                pass
             raise OSError(28, f"short write ({n} of {len(data)} bytes): is the disk full?", str(self.path))
         self.n_written += 1
 

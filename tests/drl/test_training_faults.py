@@ -28,6 +28,8 @@ from ste_bench.agents.common.training import training_lock
 from ste_bench.cli import main
 from ste_bench.envs import load_env
 
+from ..cli_harness import run_on_small_disk
+
 ROOT = Path(__file__).resolve().parents[2]
 COMMITTED = ROOT / "results" / "train" / "env1" / "cig_rl" / "short-seed0"
 LOCK = ".ste-bench.lock"
@@ -173,3 +175,19 @@ def test_resuming_says_it_trusts_the_replay_buffer(tmp_path, capsys):
     assert rc == 0, err
     assert any("resume only a training folder you trust" in line for line in err), err
     assert ckpt.read_manifest(d)["status"] == "complete" and not (d / ckpt.BUFFER_NAME).exists()
+
+
+def test_a_training_that_fills_the_disk_ends_failed_not_running(tmp_path):
+    """A real full disk (a 128 KiB tmpfs): the first checkpoint does not fit; the manifest still says
+    "failed" (written with the space reserved for that stamp), and no reserve or temporary file is left."""
+    disk, after = tmp_path / "disk", tmp_path / "after"
+    disk.mkdir()
+    cmd = [sys.executable, "-m", "ste_bench.cli", "train", "--agent", "pc_dqn", "--env", "1", "--profile", "smoke",
+           "--out", "out", "--no-progress"]
+    p = run_on_small_disk(disk, "128k", cmd, after, timeout=600)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode != 0 and "Traceback" not in p.stderr and len(lines) == 1, p.stderr
+    d = after / "out" / "train" / "env1" / "pc_dqn" / "smoke-seed0"
+    m = ckpt.read_manifest(d)
+    assert m["status"] == "failed" and "No space left on device" in m["note"], m
+    assert not [f.name for f in d.iterdir() if ".tmp" in f.name or f.name.endswith(".reserve")]

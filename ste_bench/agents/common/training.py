@@ -449,6 +449,9 @@ def _learn(model, directory: Path, profile: TrainingProfile, manifest: dict, vec
     gym_env = vec_env.envs[0]
     gym_env.unwrapped.train_seed, gym_env.unwrapped.episode_index = seed, int(manifest.get("episodes", 0))
     run = _Run(directory, profile, manifest, vec_env, progress)
+    # The space the failed stamp needs, held until the run ends: a training that fills the disk still ends
+    # "failed", never "running" (provenance.reserve_space).
+    provenance.reserve_space(directory / MANIFEST_NAME, manifest)
     try:
         remaining = profile.total_steps - model.num_timesteps
         if remaining > 0:
@@ -465,6 +468,7 @@ def _learn(model, directory: Path, profile: TrainingProfile, manifest: dict, vec
         raise
     finally:
         run.close()
+        provenance.release_space(directory / MANIFEST_NAME)
 
 
 def _remove_if_empty(directory: Path) -> None:
