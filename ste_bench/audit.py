@@ -203,7 +203,7 @@ def audit(agent: str, env_spec: EnvSpec, variant: str = "default", profile: str 
     if checkpoint is not None:  # bound like `run`'s: another env's model or an unfinished training is refused
         from .agents.common.binding import bind_checkpoint
 
-        bound = bind_checkpoint(checkpoint, env_spec.name)
+        bound = bind_checkpoint(checkpoint, env_spec.name, eval_env=env_spec)
         todo.append(("checkpoint", make_planner(agent, **bound.planner_config({}))))
     result = [run_behaviour(trainer, train_env, scenarios, label, planner, gamma, progress) for label, planner in todo]
     label = trainer.variant + "".join(f" {k}={v}" for k, v in sorted((overrides or {}).items()))

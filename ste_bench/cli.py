@@ -298,10 +298,10 @@ def _checkpoint_config(args, env, config: dict) -> tuple[dict, str | None, EnvSp
         return config, None, env
     from .agents.common.binding import bind_checkpoint
 
+    explicit = frozenset(item.partition("=")[0].strip() for item in getattr(args, "env_set", None) or [])
     bound = bind_checkpoint(str(given), env.name, allow_other_env=args.allow_other_env,  # refuses another env's
-                            allow_incomplete=args.allow_incomplete)
-    explicit = any(item.partition("=")[0].strip() == "boundary" for item in getattr(args, "env_set", None) or [])
-    return bound.planner_config(config), bound.label, bound.evaluation_env(env, explicit=explicit)
+                            allow_incomplete=args.allow_incomplete, eval_env=env, explicit=explicit)
+    return bound.planner_config(config), bound.label, bound.evaluation_env(env, explicit="boundary" in explicit)
 
 
 def _one_scenario(env, scenario_id: int, seed: int | None):

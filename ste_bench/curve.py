@@ -65,7 +65,7 @@ def score_curve(training_dir: str | Path, episodes: int = VALIDATION_EPISODES, s
     ids = {s.scenario_id for s in scenarios}
     rows = []
     for steps, model, final in points:
-        binding = bind_checkpoint(model, env.name)
+        binding = bind_checkpoint(model, env.name, eval_env=env)
         result = evaluate(manifest["agent"], binding.planner_config({}), binding.evaluation_env(env), scenarios,
                           workers, directory / CURVE_DIR, variant=f"step{steps}", progress=progress,
                           scenario_source={"kind": "seed", "seed": seed}, backend=backend)

@@ -130,7 +130,8 @@ def plan_evaluation(unit: Unit, rates: Rates) -> None:
             return
         from ..agents.common.binding import bind_checkpoint
 
-        bound = bind_checkpoint(unit.train_dir, env.name)
+        explicit = frozenset(str(item).partition("=")[0].strip() for item in cell.env_set)
+        bound = bind_checkpoint(unit.train_dir, env.name, eval_env=env, explicit=explicit)
         env = bound.evaluation_env(env)  # the boundary rule the model was trained with
         config = bound.planner_config(config)
         variant = bound.variant(cell.eval_label)

@@ -26,6 +26,7 @@ import torch as th
 from ste_bench.agents.common import checkpoint as ckpt
 from ste_bench.agents.common.model_file import saved_data, serialized_keys
 from ste_bench.cli import main
+from ste_bench.envs import load_env
 
 ROOT = Path(__file__).resolve().parents[2]
 COMMITTED = ROOT / "results" / "train" / "env1" / "cig_rl" / "short-seed0"
@@ -178,7 +179,7 @@ def test_every_pickled_entry_of_the_committed_checkpoints_is_supplied_from_code(
         assert planner.policy is not None
 
 
-# ----------------------------------------------------------------------------- item 5: the other-env refusal
+# ----------------------------------------------------------------------------- the other-env refusal
 
 def test_config_checkpoint_of_another_envs_model_is_refused_like_checkpoint(tmp_path, capsys):
     assert (ENV2 / ckpt.MODEL_NAME).is_file(), f"the committed checkpoint {ENV2} is missing"
@@ -190,6 +191,58 @@ def test_config_checkpoint_of_another_envs_model_is_refused_like_checkpoint(tmp_
         assert rc == 2 and len(err.splitlines()) == 1, err
         assert "trained on env2, not env1" in err and "--allow-other-env" in err, err
     assert not (tmp_path / "R").exists() and not (tmp_path / "e.png").exists()
+
+
+PC_DQN_ENV1 = ROOT / "results" / "train" / "env1" / "pc_dqn" / "short-seed0"
+
+
+def _trained_on_another_env1(tmp_path: Path) -> Path:
+    """A copy of a committed env1 training whose manifest says it trained on an env file named env1 with
+    a ``[mismatch]`` table (the model itself unchanged)."""
+    d = tmp_path / "train" / "env1" / "pc_dqn" / "short-seed0"
+    shutil.copytree(PC_DQN_ENV1, d)
+    m = json.loads((d / ckpt.MANIFEST_NAME).read_text())
+    m["env"]["spec"]["mismatch_V"] = 0.5
+    (d / ckpt.MANIFEST_NAME).write_text(json.dumps(m))
+    return d
+
+
+def test_the_committed_trainings_agree_with_the_env_their_name_loads():
+    from ste_bench.agents.common.binding import trained_env_difference
+
+    manifests = [json.loads(p.read_text()) for p in (ROOT / "results" / "train").glob("*/*/*/manifest.json")]
+    assert len(manifests) > 50
+    assert {m["agent"]: trained_env_difference(m, load_env(m["env"]["name"])) for m in manifests
+            if trained_env_difference(m, load_env(m["env"]["name"])) is not None} == {}
+
+
+def test_a_model_trained_on_another_env_of_the_same_name_is_refused_by_run_plot_and_audit(tmp_path, capsys):
+    d = _trained_on_another_env1(tmp_path)
+    for args in (["run", "--agent", "pc_dqn", "--env", "1", "--checkpoint", str(d), "--episodes", "1",
+                  "--out", str(tmp_path / "R"), "--no-progress", *FAST],
+                 ["plot-episode", "--agent", "pc_dqn", "--env", "1", "--scenario", "0", "--checkpoint", str(d),
+                  "--out", str(tmp_path / "e.png")],
+                 ["audit", "--agent", "pc_dqn", "--env", "1", "--checkpoint", str(d), "--episodes", "2",
+                  "--no-progress"]):
+        rc, err = _cli(args, capsys)
+        assert rc == 2 and len(err.splitlines()) == 1, (args[0], err)
+        assert "was trained on another env1 than this one (mismatch_V: trained 0.5, here 0.0)" in err, err
+        assert "--allow-other-env" in err
+    assert not (tmp_path / "R").exists() and not (tmp_path / "e.png").exists()
+
+
+def test_an_explicit_override_is_not_compared_and_allow_other_env_names_the_fingerprint(tmp_path):
+    from ste_bench.agents.common.binding import bind_checkpoint
+
+    d = _trained_on_another_env1(tmp_path)
+    env1 = load_env("env1")
+    with pytest.raises(ckpt.CheckpointError, match="trained on another env1"):
+        bind_checkpoint(d, "env1", eval_env=env1)
+    assert bind_checkpoint(d, "env1", eval_env=env1.replace(mismatch_V=0.5)).label == "short"  # the env it trained on
+    other_level = env1.replace(mismatch_V=0.2)
+    assert bind_checkpoint(d, "env1", eval_env=other_level, explicit=frozenset({"mismatch_V"})).label == "short"
+    fp = json.loads((d / ckpt.MANIFEST_NAME).read_text())["env"]["fingerprint"]
+    assert bind_checkpoint(d, "env1", allow_other_env=True, eval_env=env1).label == f"short-trained_env1_{fp}"
 
 
 def test_resuming_a_training_loads_its_model_through_the_same_safe_loader(tmp_path):

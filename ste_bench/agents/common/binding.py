@@ -138,14 +138,57 @@ def resume_command(manifest: dict) -> str:
             + ("" if variant == "default" else f" --variant {variant}"))
 
 
+#: Spec fields the whole-spec check leaves out: the boundary rule (``CheckpointBinding.evaluation_env``
+#: has its own rule) and the description (text only).
+_NOT_COMPARED = ("boundary", "description")
+
+
+def trained_env_difference(manifest: dict, eval_env: EnvSpec, explicit: frozenset[str] = frozenset()) -> str | None:
+    """The first field where the env a checkpoint trained on differs from the one a training on
+    ``eval_env`` would use (``training_env``: the profile's filter and steps, the agent's episode rules),
+    as ``"field: trained <a>, here <b>"``; None when they agree.
+
+    ``explicit``: fields the evaluation sets on purpose (``--env-set``, a sweep cell's ``env_set``: a
+    mismatch level, a stop rule), not compared.  A field the training's manifest does not record (a
+    manifest older than the field) is not compared; a model-mismatch field it omits is at its default.
+    """
+    from types import SimpleNamespace
+
+    from ...envs import MODEL_FIELDS
+    from ...registry import planner_class
+
+    profile = manifest.get("profile") or {}
+    trainer = planner_class(manifest["agent"])(variant=manifest.get("variant", "default"))
+    steps = SimpleNamespace(n_particles=profile.get("n_particles", eval_env.n_particles),
+                            max_steps=profile.get("max_steps", eval_env.max_steps))  # all training_env reads
+    expected = training_env(trainer, eval_env, steps)
+    here = provenance.jsonable(expected.to_dict())
+    trained = (manifest.get("env") or {}).get("spec") or {}
+    for key in sorted(set(here) | set(trained)):
+        if key in _NOT_COMPARED or key in explicit:
+            continue
+        if key not in trained and key not in MODEL_FIELDS:
+            continue
+        a, b = trained.get(key, MODEL_FIELDS.get(key)), here.get(key, MODEL_FIELDS.get(key))
+        if a != b:
+            return f"{key}: trained {a!r}, here {b!r}"
+    return None
+
+
 def bind_checkpoint(checkpoint: str | Path, env_name: str, allow_other_env: bool = False,
-                    allow_incomplete: bool = False) -> CheckpointBinding:
+                    allow_incomplete: bool = False, eval_env: EnvSpec | None = None,
+                    explicit: frozenset[str] = frozenset()) -> CheckpointBinding:
     """Bind a training folder (its final model.zip, or one of its snapshots) to evaluation on ``env_name``.
 
     Only a complete training's final model is a checkpoint: an unfinished one (manifest status
     ``running``, ``interrupted`` or ``failed``) is refused with the command that resumes it, unless
     ``allow_incomplete`` (its label then says ``incomplete<env steps>``).  A snapshot is a fixed model
     whatever the training's status.
+
+    With ``eval_env`` the whole spec is compared, not only the name (``trained_env_difference``; the
+    fields in ``explicit`` left out): a model trained on another env of the same name (an edited env
+    file, a ``[mismatch]`` table) is refused like another env's, and with ``allow_other_env`` its label
+    says ``trained_<env>_<fingerprint>``.
 
     Raises:
         CheckpointError: no such folder, no model.zip, no manifest, an unfinished training without
@@ -156,6 +199,15 @@ def bind_checkpoint(checkpoint: str | Path, env_name: str, allow_other_env: bool
     if manifest is None:
         raise CheckpointError(f"{directory} has no manifest.json; it was not written by `ste-bench train`")
     label = results_label(manifest, env_name, allow_other_env=allow_other_env)  # refuses another env's
+    trained = (manifest.get("env") or {})
+    if eval_env is not None and trained.get("name") == env_name:
+        where = trained_env_difference(manifest, eval_env, explicit)
+        if where is not None:
+            if not allow_other_env:
+                raise CheckpointError(f"{directory} was trained on another {env_name} than this one ({where}): "
+                                      f"evaluate it on the env it trained on, or pass --allow-other-env (its "
+                                      f"results label then says trained_{env_name}_{trained.get('fingerprint')})")
+            label = f"{label}-trained_{env_name}_{trained.get('fingerprint')}"
     snapshot = snapshot_steps_of(checkpoint)
     status = manifest.get("status")
     if snapshot is None and status != "complete":
