@@ -4,6 +4,14 @@ retried with no row lost or doubled, a deterministic failure fails once, and `ru
 
 from __future__ import annotations
 
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import pytest
 import ray  # the `ray` extra, which `make install` and CI install: missing, this file fails, never skips
 
@@ -13,7 +21,7 @@ from ste_bench.runner.episode import PlannerError  # noqa: E402
 from ste_bench.runner.evaluate import evaluate  # noqa: E402
 from ste_bench.sim.scenario import frozen_eval_scenarios  # noqa: E402
 
-from .cli_harness import rows_without_timings  # noqa: E402
+from .cli_harness import ROOT, rows_without_timings  # noqa: E402
 
 T = "tests.planners_for_tests:"
 # env1's frozen scenarios with a small filter and short episodes (like test_cli_faults.py's FAST).
@@ -23,7 +31,6 @@ SCENARIOS = frozen_eval_scenarios(ENV)[:8]
 
 @pytest.fixture(scope="module")
 def ray_backend():
-    import os
 
     from ste_bench.runner.ray_backend import RayBackend, init_ray
 
@@ -154,3 +161,51 @@ def test_an_unreachable_ray_address_is_refused_in_one_line():
 
     with pytest.raises(ValueError, match=r"nothing answers at RAY_ADDRESS=127\.0\.0\.1:1 .*ray start --head"):
         _check_reachable("127.0.0.1:1")
+
+
+def _descendants(pid: int) -> list[int]:
+    """Every process below ``pid`` (from /proc's parent links)."""
+    parents = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        parents[int(stat.parent.name)] = int(fields[1])
+    out, frontier = [], [pid]
+    while frontier:
+        p = frontier.pop()
+        kids = [c for c, pp in parents.items() if pp == p]
+        out += kids
+        frontier += kids
+    return out
+
+
+@pytest.mark.slow
+def test_a_lost_raylet_ends_the_run_in_one_line_and_a_failed_record(tmp_path):
+    """The driver's raylet killed (-9) mid-run: the run ends in one ste-bench line after Ray's own, and its
+    record says "failed" with the rows it kept."""
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    proc = subprocess.Popen([sys.executable, "-m", "ste_bench.cli", "run", "--agent", "infotaxis", "--env", "1",
+                             "--env-set", "n_particles=300", "--episodes", "200", "--workers", "1", "--backend", "ray",
+                             "--out", "R", "--no-progress"], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env={**env, "PYTHONPATH": str(ROOT)})
+    manifest = tmp_path / "R" / "env1" / "infotaxis" / records.MANIFEST_NAME
+    deadline = time.monotonic() + 120
+    raylets = []
+    while not raylets:
+        assert time.monotonic() < deadline and proc.poll() is None, "the run ended before its raylet was found"
+        time.sleep(0.5)
+        if manifest.exists():
+            raylets = [p for p in _descendants(proc.pid)
+                       if "raylet/raylet" in Path(f"/proc/{p}/cmdline").read_bytes().decode(errors="replace")]
+    os.kill(raylets[0], signal.SIGKILL)
+    _, err = proc.communicate(timeout=180)
+    assert proc.returncode != 0
+    mine = [line for line in err.splitlines() if line.startswith("ste-bench: error:")]
+    # Which of the two says it depends on where the driver was: in a Ray call (Ray raises, the run stamps
+    # itself) or not (Ray exits the process, its watcher stamps the record).  Either way: one line.
+    assert len(mine) == 1 and "rerun" in mine[0], err[-3000:]
+    assert "the run ended without finishing" in mine[0] or "Ray lost the task's worker or node" in mine[0], mine
+    run = json.loads(manifest.read_text())["runs"][-1]
+    assert run["status"] == "failed" and run["n_new"] == len(records.load_results(manifest.parent))

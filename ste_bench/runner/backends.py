@@ -235,6 +235,10 @@ class Backend(abc.ABC):
     """The interface of the module docstring; a backend is a context manager (``close`` on exit)."""
 
     name: str = ""
+    #: Whether the backend itself can end the calling process from outside Python (Ray exits its driver at
+    #: once when the driver's raylet is lost): then a run's record is stamped by a watcher process
+    #: (``orphan_watch``) if the run could not stamp it.
+    can_end_the_driver: bool = False
 
     def __init__(self, workers: int):
         if workers < 1:

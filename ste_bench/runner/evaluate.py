@@ -35,7 +35,7 @@ from ..errors import Interrupted, Terminated, handle_sigterm  # noqa: F401 (impo
 from ..names import check_name
 from ..registry import make_planner
 from ..sim.scenario import Scenario
-from . import records
+from . import orphan_watch, records
 from .backend_choice import make_backend
 from .backends import EpisodeFailed, EpisodeJob, LocalPool, chunks_of  # noqa: F401 (EpisodeFailed: re-exported)
 from .episode import run_episode, warm_up
@@ -111,9 +111,11 @@ def evaluate(planner_spec: str, planner_config: dict, env: EnvSpec, scenarios: l
         return EvaluateResult(folder.directory, 0, len(scenarios), tuple(ids))
     owned = isinstance(backend, str)
     backend = make_backend(backend, workers) if owned else backend
+    watcher = None
     try:
         record = _run_record(planner_spec, planner_config, len(scenarios), workers, backend)
         backend.start()  # Ray: join or start it now, so a cluster that cannot be reached changes nothing on disk
+        watcher = folder.watch(record) if getattr(backend, "can_end_the_driver", False) else None
         with folder.writing(record, repair=repair) as run:
             todo = [s for s in scenarios if s.scenario_id not in run.done]
             _run_todo(planner, planner_spec, planner_config, env, todo, workers, folder.directory, variant,
@@ -121,8 +123,12 @@ def evaluate(planner_spec: str, planner_config: dict, env: EnvSpec, scenarios: l
             run.status = "complete"
         return EvaluateResult(folder.directory, run.n_written, len(scenarios) - len(todo), tuple(ids))
     finally:
-        if owned:
-            backend.close()
+        try:
+            if owned:
+                backend.close()  # Ray can still end this process here (its raylet lost)
+        finally:
+            if watcher is not None:
+                orphan_watch.release(watcher)
 
 
 def _run_record(planner_spec: str, planner_config: dict, n: int, workers: int, backend) -> dict:

@@ -15,7 +15,10 @@ reported as with the local pool (``EpisodeFailed`` naming the scenario).  When t
 failure, Ctrl-C) it submits nothing more; the few tasks already submitted run out on their own.  Tasks go
 out through a bounded window (``_window``: twice the cluster's CPUs for chunks, its CPUs for training
 calls), so at most that many are ever in flight, and nothing is ever cancelled (see ``_window``).  A worker
-process builds the planner once per job (cached by the job) and warms it up once.
+process builds the planner once per job (cached by the job) and warms it up once.  When the driver's own
+raylet is lost, Ray raises in the driver (the run stamps its record "failed" and says so) or exits the
+driver at once; for the second, ``evaluate`` runs each Ray run with a watcher process
+(``orphan_watch``) that stamps the record and prints the one line the run could not.
 
 Starting or joining Ray (``init_ray``):
 
@@ -199,6 +202,7 @@ class RayBackend(Backend):
     """Chunks and training calls as Ray tasks (see the module docstring of ``backends.py``)."""
 
     name = "ray"
+    can_end_the_driver = True  # a lost raylet makes Ray exit this process at once
 
     def __init__(self, workers: int, extra_excludes: Sequence[str] = ()):
         super().__init__(workers)

@@ -13,7 +13,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import records
+from . import orphan_watch, records
 
 
 @dataclass(frozen=True)
@@ -109,6 +109,18 @@ class ResultsFolder:
             if created:
                 self._remove_if_empty()
             raise
+
+    def watch(self, record: dict):
+        """A watcher process (``orphan_watch``) for the run ``record`` that ``writing`` is about to append:
+        it stamps the record "failed" and says so in one line if this process is ended from outside
+        before it could (a backend that can end it: Ray).  Start it before ``writing``, so there is no
+        moment with a record and no watcher; ``orphan_watch.release`` it once nothing can end the
+        process any more."""
+        try:
+            runs = (records.read_manifest(self.directory) or {}).get("runs") or []
+        except records.ResultsError:  # a corrupt manifest: writing refuses it, so there is no record to watch
+            runs = []
+        return orphan_watch.watch(self.directory, len(runs), record["started"])
 
     def _remove_if_empty(self) -> None:
         """Undo the folder a failed first run created (only when nothing but the lock ended up in it)."""
