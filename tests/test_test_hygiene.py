@@ -126,7 +126,8 @@ DESCRIBED_FILES = sorted(
     and "data" not in p.relative_to(ROOT).parts)
 
 #: An issue number ("issue 22", "Issue #8", "issues 3 and 4"), or the work log's "the issue" / "this issue".
-_ISSUE_TALK = re.compile(r"\bissues? ?#?\d+|\b(?:the|this|that|an?) issue\b|\bissue's\b", re.IGNORECASE)
+_ISSUE_TALK = re.compile(r"\bissues? ?#?\d+|\b(?:the|this|that|an?) issue\b|\bissue's\b|\((?:items?|see item) \d+[^)]*\)"
+                         r"|\bof item \d+\b", re.IGNORECASE)
 
 
 def test_no_issue_numbers_or_work_log_talk_in_code_docs_or_tests():
@@ -144,7 +145,8 @@ def test_no_test_module_is_named_after_an_issue():
 
 
 def test_the_issue_pattern_finds_what_it_is_for():
-    for text in ("issue 22's protocol", "Issue #8", "issues 3", "(item 1 of the issue)", "this issue's learner"):
+    for text in ("issue 22's protocol", "Issue #8", "issues 3", "(item 1 of the issue)", "this issue's learner",
+                 "the refusal (item 5).", "the 2x of item 1 is"):
         assert _ISSUE_TALK.search(text), text
     for text in ("a known issue with numba", "issued by the runner", "tissue 3"):
         assert not _ISSUE_TALK.search(text), text

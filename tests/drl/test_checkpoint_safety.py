@@ -1,5 +1,5 @@
 """Loading a checkpoint runs no code from it, and every path to a checkpoint keeps
-the other-env refusal (item 5).
+the other-env refusal.
 
 A payload is a pickled object whose ``__reduce__`` touches a marker file.  Placed in model.zip (the
 manifest's sha256 rewritten to match, as an attacker with write access to the folder would), it must
