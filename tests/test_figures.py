@@ -249,3 +249,38 @@ def test_a_figure_that_fails_to_write_leaves_the_old_file_whole(tmp_path, monkey
     with pytest.raises(OSError, match="No space left on device"):
         _mpl.save(fig, out)
     assert out.read_bytes() == b"the old figure" and [p.name for p in tmp_path.iterdir()] == ["fig.png"]
+
+
+# ----------------------------------------------------------------------------- committed figures
+
+COMMITTED_FIGURES = Path(__file__).resolve().parents[1] / "paper_tables" / "figures"
+#: Figures drawn from episodes run when the figure is made (a learned model's trajectory): bit-identical
+#: on one kind of CPU only, like every committed row (``provenance.cpu_kind``).
+RUN_NOW = ("fig1b_real_a_trajectories", "fig6_cig_rl_episode_env2")
+
+
+def test_every_committed_figure_has_its_data_beside_it():
+    stems = {p.name.removesuffix(".png") for p in COMMITTED_FIGURES.glob("*.png")}
+    assert len(stems) >= 7
+    assert stems == {p.name.removesuffix(".data.json") for p in COMMITTED_FIGURES.glob("*.data.json")}
+
+
+@pytest.mark.slow
+def test_each_committed_figure_draws_the_committed_results(tmp_path):
+    """`make figures` on the committed results gives each committed figure's data (not its bytes, which
+    follow matplotlib's version): a figure that lags its rows fails here."""
+    from ste_bench.provenance import cpu_kind
+
+    root = Path(__file__).resolve().parents[1]
+    F.make_figures(root / "results", tmp_path)
+    made_on = json.loads((root / "results" / "env2" / "cig_rl__short" / "manifest.json").read_text())["runs"][-1]
+    same_cpu = made_on["versions"].get("cpu") == cpu_kind()
+    checked = []
+    for committed in sorted(COMMITTED_FIGURES.glob("*.data.json")):
+        stem = committed.name.removesuffix(".data.json")
+        if stem in RUN_NOW and not same_cpu:
+            continue
+        fresh = json.loads((tmp_path / committed.name).read_text())
+        assert fresh == json.loads(committed.read_text()), f"{stem} lags the committed results: run make figures"
+        checked.append(stem)
+    assert len(checked) >= 5, checked

@@ -68,13 +68,18 @@ def save(fig, path: str | Path) -> Path:
 
 
 def save_both(fig, stem: str | Path) -> list[Path]:
-    """Write ``fig`` as ``stem.png`` and ``stem.pdf``; closes the figure; returns both paths."""
+    """Write ``fig`` as ``stem.png`` and ``stem.pdf``, and what it draws as ``stem.data.json``
+    (``figure_data``: checked against the results by a slow test); closes the figure; returns the PNG
+    and PDF paths."""
     import matplotlib.pyplot as plt
+
+    from .figure_data import write_figure_data
 
     out = [Path(f"{stem}{suffix}") for suffix in FORMATS]
     try:
         for p in out:
             _write(fig, p)
+        write_figure_data(fig, stem)
     finally:
         plt.close(fig)
     return out
