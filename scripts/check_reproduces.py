@@ -147,7 +147,7 @@ class OtherCPU(Exception):
     comparison is not meaningful here (the last digits of vectorised reductions differ by kind)."""
 
 
-def _manifest(folder: Path) -> dict:
+def read_folder_manifest(folder: Path) -> dict:
     """The folder's manifest with what a rebuild reads; ``CannotRebuild`` naming the file and what is wrong
     (missing, not JSON, not a ste-bench manifest, a missing or mistyped key)."""
     path = folder / records.MANIFEST_NAME
@@ -174,7 +174,7 @@ def check_folder(folder: Path, k: int, ids: list[int] | None, out=sys.stdout) ->
 
     Raises ``OtherCPU`` when the folder's last run recorded a CPU kind other than this machine's (a
     folder made before the kind was recorded is compared)."""
-    manifest = _manifest(folder)
+    manifest = read_folder_manifest(folder)
     made_on = manifest["runs"][-1].get("versions", {}).get("cpu")
     if made_on is not None and made_on != cpu_kind():
         raise OtherCPU(f"made on {made_on}, this machine is {cpu_kind()}; re-score it here with "

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import hashlib
-import json
 import os
 import sys
 from pathlib import Path
@@ -35,6 +34,7 @@ from check_reproduces import (  # noqa: E402
     _same,
     env_from_manifest,
     planner_from_manifest,
+    read_folder_manifest,
     sample_ids,
     scenarios_by_id,
 )
@@ -46,7 +46,7 @@ from ste_bench.runner.trace import trace_episode  # noqa: E402
 
 def measure(folder: Path, root: Path, k: int) -> MoveStats:
     """Replay ``k`` episodes of ``folder`` (checked against its rows) and count reversing moves."""
-    manifest = json.loads((folder / records.MANIFEST_NAME).read_text())
+    manifest = read_folder_manifest(folder)  # one line naming the file when it is not a results manifest
     config = manifest["config"]
     env = env_from_manifest(config)
     planner = planner_from_manifest(manifest, env)
@@ -95,8 +95,13 @@ def main(argv: list[str] | None = None) -> int:
     for folder in folders:
         try:
             s = measure(folder, root, args.episodes)
-        except (CannotRebuild, records.ResultsError, ValueError, OSError, KeyError) as err:
+        except (CannotRebuild, records.ResultsError, ValueError, OSError) as err:
             print(f"{folder}: NO LINE: {err}", flush=True)
+            failed.append(str(folder))
+            continue
+        except (KeyError, TypeError, AttributeError) as err:  # a manifest entry of the wrong shape
+            print(f"{folder}: NO LINE: {folder / records.MANIFEST_NAME} has a missing or mistyped entry "
+                  f"({type(err).__name__}: {err})", flush=True)
             failed.append(str(folder))
             continue
         stats[s.folder] = s

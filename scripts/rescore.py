@@ -23,7 +23,6 @@ Exit status: 0 when every folder was re-scored, 1 when one could not be, 2 on a 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shutil
 import sys
@@ -41,6 +40,7 @@ from check_reproduces import (  # noqa: E402
     _local_path,
     env_from_manifest,
     planner_from_manifest,
+    read_folder_manifest,
     scenarios_by_id,
 )
 
@@ -71,7 +71,7 @@ def rescore_folder(folder: Path, workers: int, backup: Path, new_keys: bool = Fa
     """Re-run every row of ``folder`` and swap the new folder in; returns a one-line summary.  With
     ``new_keys`` the re-scored folder may record config keys the old one lacks (a planner field added
     since, at its new default), and nothing else may differ."""
-    manifest = json.loads((folder / records.MANIFEST_NAME).read_text())
+    manifest = read_folder_manifest(folder)  # one line naming the file when it is not a results manifest
     config = manifest["config"]
     env = env_from_manifest(config)
     if not new_keys:
@@ -166,6 +166,10 @@ def main(argv: list[str] | None = None) -> int:
             print(rescore_folder(folder, args.workers, Path(args.backup), args.new_keys), flush=True)
         except (CannotRebuild, records.ResultsError, ValueError, OSError) as err:
             print(f"{folder}: NOT RE-SCORED: {err}", flush=True)
+            failed.append(str(folder))
+        except (KeyError, TypeError, AttributeError) as err:  # a manifest entry of the wrong shape
+            print(f"{folder}: NOT RE-SCORED: {folder / records.MANIFEST_NAME} has a missing or mistyped entry "
+                  f"({type(err).__name__}: {err})", flush=True)
             failed.append(str(folder))
     print(f"rescore: {len(folders) - len(failed)} of {len(folders)} folders re-scored"
           + (f"; not re-scored: {', '.join(failed)}" if failed else ""))

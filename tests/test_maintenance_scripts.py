@@ -1,6 +1,6 @@
-"""The maintenance scripts on bad input: `scripts/check_reproduces.py` and `scripts/audit_summary.py`
-give one line naming the file for each corrupt input (never a traceback), bad arguments exit 2, and a
-failed run leaves what it would have rewritten as it was.
+"""The maintenance scripts on bad input: `scripts/check_reproduces.py`, `rescore.py`, `move_stats.py` and
+`audit_summary.py` give one line naming the file for each corrupt input (never a traceback), bad
+arguments exit 2, and a failed run leaves what it would have rewritten as it was.
 
 Each script's ``main`` runs in-process on small folders in ``tmp_path``.
 """
@@ -30,6 +30,8 @@ def _script(name: str):
 
 check_reproduces = _script("check_reproduces")
 audit_summary = _script("audit_summary")
+rescore = _script("rescore")
+move_stats = _script("move_stats")
 
 
 def _one_stderr_line(capsys, prefix: str) -> str:
@@ -113,6 +115,24 @@ def test_a_corrupt_manifest_is_one_line_naming_it(run_copy, capsys, case):
     line = next(x for x in out.out.splitlines() if "CANNOT CHECK" in x)
     assert expected in line and str(run_copy) in line, line
     assert path.read_bytes() == before
+
+
+@pytest.mark.parametrize("case", sorted(MANIFEST_CASES))
+@pytest.mark.parametrize("script, label", [("rescore", "NOT RE-SCORED"), ("move_stats", "NO LINE")])
+def test_rescore_and_move_stats_name_a_corrupt_manifest_in_one_line(run_copy, tmp_path, capsys, case, script,
+                                                                    label):
+    edit, expected = MANIFEST_CASES[case]
+    path = run_copy / "manifest.json"
+    path.write_bytes(edit(path.read_text()).encode("utf-8", "surrogateescape"))
+    before = sorted((p.name, p.read_bytes()) for p in run_copy.iterdir())
+    args = [str(run_copy), "--backup", str(tmp_path / "backup")] if script == "rescore" else \
+        [str(run_copy), "--root", str(tmp_path), "--episodes", "1"]
+    assert {"rescore": rescore, "move_stats": move_stats}[script].main(args) == 1
+    out = capsys.readouterr()
+    assert "Traceback" not in out.err + out.out
+    line = next(x for x in out.out.splitlines() if label in x)
+    assert expected in line and str(run_copy) in line, line
+    assert sorted((p.name, p.read_bytes()) for p in run_copy.iterdir()) == before
 
 
 # ----------------------------------------------------------------------------- audit_summary
