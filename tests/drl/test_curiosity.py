@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch as th
@@ -130,3 +132,14 @@ def test_variants_of_tables_iv_and_v():
         CIGRL.variant_config("wo_everything")
     with pytest.raises(ValueError, match="eta_<x>"):
         CIGRL.variant_config("eta_big")
+
+
+def test_the_papers_variants_and_the_study_arms_are_two_lists_and_table_iv_uses_the_first():
+    from ste_bench.agents.cig_rl.agent import PAPER_VARIANTS, STUDY_ARMS
+    from ste_bench.sweep.spec import load_spec
+
+    assert not set(PAPER_VARIANTS) & set(STUDY_ARMS) and CIGRL.VARIANTS == {**PAPER_VARIANTS, **STUDY_ARMS}
+    spec = load_spec(Path(__file__).resolve().parents[2] / "paper_tables" / "specs" / "paper.toml")
+    table_iv = {c.variant for c in spec.cells if c.planner == "cig_rl" and c.table == "IV"}
+    assert table_iv and table_iv <= set(PAPER_VARIANTS) - {"default"}
+    assert set(PAPER_VARIANTS) - {"default"} == table_iv

@@ -262,6 +262,37 @@ _ACTIVE_OFF = {"distance": False}  # "w/o active reward": I(p_{t+1}) alone
 ETA_GRID = (0.5, 1.0, 2.5, 5.0, 10.0)  # the paper's sensitivity grid (Table V): eta_0.5 ... eta_10
 
 
+#: The paper's variants: the default and the ablations of Table IV (the sensitivity grid of Table V is the
+#: parametric ``eta_<x>``).
+PAPER_VARIANTS: dict[str, dict] = {
+    "default": {},
+    "wo_curiosity_active": {"curiosity": {"enabled": False}, "reward": _ACTIVE_OFF},
+    "wo_curiosity": {"curiosity": {"enabled": False}},
+    "wo_active_reward": {"reward": _ACTIVE_OFF},
+    "wo_pf_variance": {"reward": {"variance_adaptive": False}},
+    "wo_decoupled": {"curiosity": {"decoupled": False}},
+}
+
+#: The study's arms (docs/cig_rl_study.md; module docstring): labelled variants, never the paper's rows.
+STUDY_ARMS: dict[str, dict] = {
+    "log_std": {"gmm_features": {"log_std": True}},
+    "relative": {"gmm_features": {"relative": True}},
+    "prev_move": {"gmm_features": {"prev_move": True}},  # not the paper's state
+    "info_obs": {"info_obs": True},  # not the paper's state: each heading's expected information added
+    "curiosity_fixed": {"curiosity": {"inverse_target": "cos_sin", "stop_gradient_target": True,
+                                      "normalise_reward": True}},
+    # ... and each of the three alone.
+    "inverse_cos_sin": {"curiosity": {"inverse_target": "cos_sin"}},
+    "stop_gradient_target": {"curiosity": {"stop_gradient_target": True}},
+    "normalised_r_a": {"curiosity": {"normalise_reward": True}},
+    "grad_every2": {"train_freq": 2, "gradient_steps": 1},
+    "grad2": {"gradient_steps": 2},
+    # The imitation arm's DAgger control (module docstring): the Infotaxis labels, behaviour cloning, no
+    # critic; curiosity off (its networks would train for nothing).
+    "dagger": {"imitation_weight": 1.0, "behaviour_cloning": True, "curiosity": {"enabled": False}},
+}
+
+
 class CIGRL(SB3Planner):
     """The CIG-RL planner: a trained SAC actor on the GMM belief state.
 
@@ -272,30 +303,7 @@ class CIGRL(SB3Planner):
 
     name = "cig_rl"
     config_class = CIGRLConfig
-    VARIANTS = {
-        "default": {},
-        "wo_curiosity_active": {"curiosity": {"enabled": False}, "reward": _ACTIVE_OFF},
-        "wo_curiosity": {"curiosity": {"enabled": False}},
-        "wo_active_reward": {"reward": _ACTIVE_OFF},
-        "wo_pf_variance": {"reward": {"variance_adaptive": False}},
-        "wo_decoupled": {"curiosity": {"decoupled": False}},
-        # Study arms (module docstring).  prev_move is not the paper's state: a labelled variant.
-        "log_std": {"gmm_features": {"log_std": True}},
-        "relative": {"gmm_features": {"relative": True}},
-        "prev_move": {"gmm_features": {"prev_move": True}},
-        "info_obs": {"info_obs": True},  # not the paper's state: each heading's expected information added
-        "curiosity_fixed": {"curiosity": {"inverse_target": "cos_sin", "stop_gradient_target": True,
-                                          "normalise_reward": True}},
-        # ... and each of the three alone.
-        "inverse_cos_sin": {"curiosity": {"inverse_target": "cos_sin"}},
-        "stop_gradient_target": {"curiosity": {"stop_gradient_target": True}},
-        "normalised_r_a": {"curiosity": {"normalise_reward": True}},
-        "grad_every2": {"train_freq": 2, "gradient_steps": 1},
-        "grad2": {"gradient_steps": 2},
-        # The imitation arm's DAgger control (module docstring): the Infotaxis labels, behaviour cloning,
-        # no critic; curiosity off (its networks would train for nothing).
-        "dagger": {"imitation_weight": 1.0, "behaviour_cloning": True, "curiosity": {"enabled": False}},
-    }
+    VARIANTS = {**PAPER_VARIANTS, **STUDY_ARMS}
     PARAMETRIC_VARIANTS = {
         "eta": ("curiosity", "eta"),
         "reward_x<x>": ("reward", "scale"),
