@@ -28,7 +28,7 @@ demo: $(STAMP)  ## a short evaluation on the frozen env2 scenarios (results unde
 # The tests start ~100 `python -m ste_bench.cli` subprocesses; with bytecode writing on (an empty
 # PYTHONDONTWRITEBYTECODE overrides a shell that sets it) each loads ste_bench's .pyc instead of compiling
 # its sources again (~0.2 s of CPU each), and pytest keeps its rewritten test modules between runs.
-test: $(STAMP)  ## the default test run: everything but the `slow` end-to-end tests and the benchmarks (~3.5 min on 2 cores)
+test: $(STAMP)  ## the default test run: everything but the `slow` end-to-end tests and the benchmarks (its time: README.md)
 	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest
 
 test-slow: $(STAMP)  ## the `slow` end-to-end tests the default run leaves out (CI runs both)

@@ -67,9 +67,7 @@ no border penalty); the other is noted where it differs (4 axis moves, 700 parti
       the position is clipped at the edge and the move counts, in training and in evaluation (the
       checkpoint is scored under the rule it trained with); such a move costs what every step costs
       (Shi's -1; Shi's reward replaces the env's -5).  With the heading mask (Exploration) the agent
-      never makes one.  Checkpoints trained before the training protocol trained under the refusal
-      (the agent stays, senses again,
-      gets the penalty) and are scored under ``out_of_area`` (the episode ends as a failure).
+      never makes one.
       ``shi_env`` is Shi's agent as its code has it: the same clip rule without the mask (a heading
       that gets clipped may be chosen) and epsilon over 10 % of the run.
     - **Why**: as PC-DQN's (``pc_dqn.py``): one rule for training and evaluation, Shi's own; the mask
@@ -81,9 +79,7 @@ no border penalty); the other is noted where it differs (4 axis moves, 700 parti
       1.0 to 0.05 over the first 50,000 env steps (``exploration_steps``, the same at every profile: a
       third of ``short``, about 170 episodes), 0.05 after; every exploratory and greedy action is drawn
       only from the headings that stay inside (``mask_infeasible``, ``common/masking.py``); greedy
-      (masked) in evaluation, where the detector still stops.  Checkpoints trained before the training protocol
-      decayed epsilon over 10 % of the run (15,000 steps at ``short``) without a mask
-      (``LEGACY_WHEN_ABSENT``).
+      (masked) in evaluation, where the detector still stops.
     - **Why**: as PC-DQN's: the schedule is unknown.
 * **Learner**: stable-baselines3's DQN with PC-DQN's settings (FC 256 -> 64, the CIG-RL Table II
   size, so the learned baselines differ in method rather than capacity; lr 1e-4, a gradient step
@@ -102,6 +98,13 @@ no border penalty); the other is noted where it differs (4 axis moves, 700 parti
 Variants: ``default``; ``info_obs`` (the information state above); ``no_cessation`` (zeta 0: never stops
 itself); ``cig_reward`` (the shared CIG-RL extrinsic reward); ``shi_env`` (Shi's boundary rule: clip, no
 penalty); ``zeta_<x>`` (m); ``headings_<n>``; composable with ``+``.
+
+Version history:
+
+* Before the training protocol (``docs/learned_planners.md``, section 1; checkpoints whose manifest has
+  no ``env_rules``): the refusal at the boundary (the agent stays, senses again, gets the penalty;
+  scored under ``out_of_area``), epsilon decayed over 10 % of the run (15,000 steps at ``short``) and no
+  heading mask (``LEGACY_WHEN_ABSENT``).
 """
 
 from __future__ import annotations

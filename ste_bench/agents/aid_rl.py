@@ -28,8 +28,8 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
     - **Public**: a greedy drive toward high-concentration readings; the formula is not public.
     - **Ours**: the shared CIG-RL extrinsic reward (``common/rewards.py``, ``aligned_shared_reward``,
       as PC-DQN: 30 I(p_{t+1}) minus the variance-weighted distance, +10 on a successful convergence,
-      -5 for a move out of the area; ``mi_x<k>`` weights I by k, ``mi_x1`` is Eq. 19 as written, the
-      default before the training protocol) plus the drive (``HighReadingDrive``): ``drive`` = 0.5 on each step
+      -5 for a move out of the area; ``mi_x<k>`` weights I by k, ``mi_x1`` is Eq. 19 as written) plus
+      the drive (``HighReadingDrive``): ``drive`` = 0.5 on each step
       whose reading exceeds every earlier reading of the episode.  ``drive_<x>`` varies it,
       ``no_drive`` removes it.
     - **Why**: the shared reward, the paper's being unknown, so the learned baselines differ in method.
@@ -44,8 +44,7 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
       the weight of I is open: at 10 they do not separate (env1 -3.8 [-16.0, +7.6], env2 +4.8
       [-4.4, +13.9]); at 30 Infotaxis out-scores ``head_to_estimate`` (env1 +54.8 [+27.8, +82.2],
       env2 +76.4 [+53.3, +98.3]), which out-scores random (+248.0, +200.3), so 30 is the default,
-      chosen on the audit's validation scenarios.  The former default is the labelled variant ``mi_x1`` (its checkpoints
-      relabelled, not retrained: ``scripts/relabel_training.py``).
+      chosen on the audit's validation scenarios.
 * **Goal test**
     - **Public**: not public; the CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps
       or a particle-filter std below 0.1, success within 3 m in training and 1 m in evaluation.
@@ -59,8 +58,6 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
       the position is clipped at the edge and the move counts, in training and in evaluation (the
       checkpoint is scored under the rule it trained with); the training env pays the agent's
       boundary penalty (-5) on such a move.  With the heading mask (Exploration) the agent never makes one.
-      Checkpoints trained before the training protocol trained under the refusal (the agent stays, senses again,
-      gets the penalty) and are scored under ``out_of_area`` (the episode ends as a failure).
       Entrotaxis's exploratory actions exclude such moves already; the mask covers the greedy ones.
     - **Why**: as PC-DQN's (``pc_dqn.py``): one rule for training and evaluation, the public codes'.
 * **Exploration** (the method)
@@ -94,8 +91,16 @@ what the sources do (**Public**), what this code does (**Ours**), and **Why**.
     - **Why**: the same for every agent, stated once in ``common/information_state.py``.
 
 Variants: ``default``; ``info_obs`` (the information state above); ``uniform_explore`` (SB3's random
-exploration); ``no_drive``; ``drive_<x>``; ``mi_x<k>`` (I weighted k in place of 30; ``mi_x1`` is the
-default before the training protocol); ``headings_<n>``; composable with ``+``.
+exploration); ``no_drive``; ``drive_<x>``; ``mi_x<k>`` (I weighted k in place of 30); ``headings_<n>``;
+composable with ``+``.
+
+Version history:
+
+* Before the training protocol (``docs/learned_planners.md``, section 1; checkpoints whose manifest has
+  no ``env_rules``): the refusal at the boundary (the agent stays, senses again, gets the penalty;
+  scored under ``out_of_area``) and no heading mask.
+* The weight of I was 1 (Eq. 19 as written) until the reward audit chose 30; that reading is the
+  labelled variant ``mi_x1``, its checkpoints relabelled, not retrained (``scripts/relabel_training.py``).
 """
 
 from __future__ import annotations

@@ -53,9 +53,7 @@ aspect: what the sources do (**Public**), what this code does (**Ours**), and **
       [-8.3, -2.3]); at weight 10, a reading the sources leave open (they publish no formula and no
       weight), Infotaxis out-scores it (env1 +18.7 [+7.4, +31.0], env2 +29.3 [+17.9, +40.7]) and it
       out-scores random (+82.1, +71.1), intervals apart.  So weight 10 is the default (chosen on the
-      audit's validation scenarios); the former default, weight 1, is the labelled variant ``ig_x1``
-      (its checkpoints, trained before the change, were relabelled, not retrained:
-      ``scripts/relabel_training.py``).
+      audit's validation scenarios).
 * **Goal test**
     - **Public**: not public; the CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps
       or a particle-filter std below 0.1, success within 3 m in training and 1 m in evaluation.
@@ -70,8 +68,6 @@ aspect: what the sources do (**Public**), what this code does (**Ours**), and **
       the position is clipped at the edge and the move counts, in training and in evaluation (the
       checkpoint is scored under the rule it trained with); the training env pays the agent's
       boundary penalty (-5) on such a move.  With the heading mask (Exploration) the agent never makes one.
-      Checkpoints trained before the training protocol trained under the refusal (the agent stays, senses again,
-      gets the penalty) and are scored under ``out_of_area`` (the episode ends as a failure).
     - **Why**: as PC-DQN's (``pc_dqn.py``): one rule for training and evaluation, the public codes'.
 * **Exploration**
     - **Public**: not public; the CIG-RL paper (Sec. II) says it relies "primarily on uncertainty
@@ -81,8 +77,7 @@ aspect: what the sources do (**Public**), what this code does (**Ours**), and **
       1.0 to 0.05 over the first 50,000 env steps (``exploration_steps``, the same at every profile: a
       third of ``short``, about 170 episodes), 0.05 after; every exploratory and greedy action is drawn
       only from the headings that stay inside (``mask_infeasible``, ``common/masking.py``); greedy
-      (masked) in evaluation.  Checkpoints trained before the training protocol decayed epsilon over 10 % of the run
-      (15,000 steps at ``short``) without a mask (``LEGACY_WHEN_ABSENT``).
+      (masked) in evaluation.
     - **Why**: as PC-DQN's; the information-gain reward, not the exploration, is the method.
 * **Learner**: stable-baselines3's DQN with PC-DQN's settings (``common/dqn.py``): FC 256 -> 64 (the
   CIG-RL Table II size), lr 1e-4, one gradient step every 4 env steps, target copy every 1,000 env
@@ -103,8 +98,16 @@ Variants: ``default``; ``info_obs`` (the information state above); ``mi`` (the e
 16 over the particle belief in place of the GMM gain, at Eq. 19's weight 1: CIG-RL's ``wo_pf_variance``
 reward on this DQN); ``variance_adaptive`` (CIG-RL's weight 1/sqrt(max(tr Cov_n, 0.01)) on d: the one
 difference Sec. IV-C names); ``info_only`` (10 IG_t alone); ``gmm_xy`` (GMM over (x, y));
-``headings_<n>``; ``components_<n>`` (L); ``ig_x<k>`` (IG_t times k in place of 10; ``ig_x1`` is the
-default before the training protocol); composable with ``+``.
+``headings_<n>``; ``components_<n>`` (L); ``ig_x<k>`` (IG_t times k in place of 10); composable with ``+``.
+
+Version history:
+
+* Before the training protocol (``docs/learned_planners.md``, section 1; checkpoints whose manifest has
+  no ``env_rules``): the refusal at the boundary (the agent stays, senses again, gets the penalty;
+  scored under ``out_of_area``), epsilon decayed over 10 % of the run (15,000 steps at ``short``) and no
+  heading mask (``LEGACY_WHEN_ABSENT``).
+* The gain's weight was 1 until the reward audit chose 10; that reading is the labelled variant
+  ``ig_x1``, its checkpoints relabelled, not retrained (``scripts/relabel_training.py``).
 """
 
 from __future__ import annotations

@@ -34,7 +34,7 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
       ``aligned_shared_reward``): 30 I(p_{t+1}) minus the variance-weighted distance to the estimate,
       +10 on a successful convergence, -5 for a move out of the area (Boundary rule).
       ``info_only`` drops the distance term; ``mi_x<k>`` weights I by k (``mi_x1``: Eq. 19 as
-      written, the default before the training protocol).
+      written).
     - **Why**: one shared reward makes the Table III comparison one of methods (belief features,
       learner, exploration) rather than of rewards; its information term is what information-driven
       DRL planners reward, and its distance term, with the success bonus, is the step cost that ends
@@ -45,8 +45,7 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
       source leaves open; at 10 they do not separate (env1 -4.7 [-16.7, +6.4], env2 +3.9 [-5.1,
       +12.9]); at 30 Infotaxis out-scores ``head_to_estimate`` (env1 +53.9 [+27.1, +81.1],
       env2 +75.4 [+52.5, +97.2]), which out-scores random (+246.8, +199.5), so 30 is the default,
-      chosen on the audit's validation scenarios.  The former default is the labelled variant
-      ``mi_x1`` (its checkpoints relabelled, not retrained: ``scripts/relabel_training.py``).
+      chosen on the audit's validation scenarios.
 * **Goal test**
     - **Public**: not public.  The CIG-RL paper (Sec. V-A) ends every algorithm's episode at 300 steps
       or when the particle filter's std falls below 0.1, success within 3 m in training and 1 m in
@@ -64,8 +63,6 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
       the position is clipped at the edge and the move counts, in training and in evaluation (the
       checkpoint is scored under the rule it trained with); the training env pays the agent's
       boundary penalty (-5) on such a move.  With the heading mask (Exploration) the agent never makes one.
-      Checkpoints trained before the training protocol trained under the refusal (the agent stays, senses again,
-      gets the penalty) and are scored under ``out_of_area`` (the episode ends as a failure).
     - **Why**: one rule for training and evaluation, the rule of the public STE codes
       (Park's, Shi's); ending the training episode at the edge made leaving an escape from the
       negative step rewards (a first training with that rule learned to leave within ~6 steps;
@@ -78,8 +75,7 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
       1.0 to 0.05 over the first 50,000 env steps (``exploration_steps``, the same at every profile: a
       third of ``short``, about 170 episodes), 0.05 after; every exploratory and greedy action is drawn
       only from the headings that stay inside (``mask_infeasible``, ``common/masking.py``); greedy
-      (masked) in evaluation.  Checkpoints trained before the training protocol decayed epsilon over 10 % of the run
-      (15,000 steps at ``short``) without a mask (``LEGACY_WHEN_ABSENT``).
+      (masked) in evaluation.
     - **Why**: SB3's epsilon-greedy, the schedule being unknown; over a share of the run (SB3's 10 %)
       exploration ended after ~50 of ~500 ``short`` episodes, so the protocol fixes it in env steps.
 * **Learner**: stable-baselines3's DQN (an online and a target network with a hard target update, Huber
@@ -104,9 +100,17 @@ hyperparameters are NOT public.  Per aspect: what the sources do (**Public**), w
     - **Why**: the same for every agent, stated once in ``common/information_state.py``.
 
 Variants: ``default``; ``info_obs`` (the information state above); ``info_only`` (step reward 30
-I(p_{t+1}) alone); ``mi_x<k>`` (I weighted k in place of 30; ``mi_x1`` is the default before the training protocol);
-``headings_<n>`` (n headings); ``eps_<x>`` (DBSCAN eps, normalised); ``min_samples_<x>``; composable with
-``+``.
+I(p_{t+1}) alone); ``mi_x<k>`` (I weighted k in place of 30); ``headings_<n>`` (n headings); ``eps_<x>``
+(DBSCAN eps, normalised); ``min_samples_<x>``; composable with ``+``.
+
+Version history:
+
+* Before the training protocol (``docs/learned_planners.md``, section 1; checkpoints whose manifest has
+  no ``env_rules``): the refusal at the boundary (the agent stays, senses again, gets the penalty;
+  scored under ``out_of_area``), epsilon decayed over 10 % of the run (15,000 steps at ``short``) and no
+  heading mask (``LEGACY_WHEN_ABSENT``).
+* The weight of I was 1 (Eq. 19 as written) until the reward audit chose 30; that reading is the
+  labelled variant ``mi_x1``, its checkpoints relabelled, not retrained (``scripts/relabel_training.py``).
 """
 
 from __future__ import annotations

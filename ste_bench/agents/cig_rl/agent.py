@@ -45,9 +45,7 @@ aspect: what the paper gives (**Public**), what this code does (**Ours**), and *
     - **Ours**: the protocol's one rule (``env_rules.boundary = "clip"``,
       ``common/env_rules.py``): the position is clipped at the edge and the move counts, with Eq. 20's
       -5 in training, in training and in evaluation alike (a checkpoint is scored under the rule it
-      trained with).  Checkpoints trained before the training protocol (no ``env_rules`` in their manifest) trained
-      under the refusal (the agent stays, senses again, gets -5) and are scored under ``out_of_area``.
-      ``out_of_area_ends_episode=True`` (``RewardConfig``) makes the training move terminal instead.
+      trained with).  ``out_of_area_ends_episode=True`` (``RewardConfig``) makes the training move terminal instead.
     - **Why**: one rule for training and evaluation, the rule of the public STE codes (Park's, Shi's),
       and the paper ends an episode only at the step limit or at convergence.  A terminating rule is
       not an option: our first training with it learned to leave within ~6 steps (SR 0 % after 65k
@@ -118,6 +116,12 @@ and every committed checkpoint stay what they were, and each is recorded in a ma
   behaviour cloning alone, no critic and no curiosity (``behaviour_cloning``).  Not the paper's method.
 * Any of these (and the ablations) compose with ``+``: ``--variant log_std+relative+reward_x0.1``
   applies each part's overrides in order (deep merge); the name is the folder and results label.
+
+Version history:
+
+* Before the training protocol (``docs/learned_planners.md``, section 1; checkpoints whose manifest has
+  no ``env_rules``): the refusal at the boundary (the agent stays, senses again, gets -5; scored under
+  ``out_of_area``).
 """
 
 from __future__ import annotations

@@ -74,8 +74,7 @@ variant with Park's episode rules), and **Why**.
       (``MVGReward.out_of_area_penalty``, Park's ``_border_reward`` that his GMM env leaves out), in
       training and in evaluation (a checkpoint is scored under the rule it trained with).  ``park_env``
       (``PARK_ENV``) is Park's env: the same clip with no penalty, his goal test and his noise
-      schedule.  Checkpoints trained before the training protocol trained under the refusal (the agent stays,
-      senses again, gets -1) and are scored under ``out_of_area``.
+      schedule.
     - **Why**: one rule for training and evaluation, Park's own; the -1 is Park's border reward, kept
       so that the default's reward is the one ``mvg_rddpg`` cites.
 * **Exploration**
@@ -87,8 +86,8 @@ variant with Park's episode rules), and **Why**.
     - **Ours** (the training protocol): the same noise, its std linear from 1 to a floor of 0.1 over the
       first 50,000 env steps (``exploration_steps``, ``exploration_final_std``; the same at every
       profile, a third of ``short``), 0.1 after; evaluation takes mu (deterministic).  ``park_env``
-      keeps Park's schedule (to 0 over 10 % of the run), as did every checkpoint trained before the training protocol
-      (15,000 env steps at ``short``: about the first 50 episodes).
+      keeps Park's schedule (to 0 over 10 % of the run: 15,000 env steps at ``short``, about the first 50
+      episodes).
     - **Why**: Park's noise; a share of our much shorter budget ended exploration after ~50 episodes,
       and a std of 0 afterwards leaves a deterministic actor nothing to learn from but its own moves.
 * **Learner** (``mvg_rddpg/recurrent.py``; SB3 has no recurrent DDPG, so the sequence replay buffer, the
@@ -121,6 +120,12 @@ Variants: ``default``; ``info_obs`` (the information state above); ``wo_gru`` (t
 layer of the same width: Park's "without GRU" ablation, 86.2 % vs 92.2 % in his runs); ``park_env``
 (Park's episode rules: clip, no border reward, convergence at normalised std 0.05, success within 8 m);
 ``seq_<n>`` (windows of n steps); composable with ``+``.
+
+Version history:
+
+* Before the training protocol (``docs/learned_planners.md``, section 1; checkpoints whose manifest has
+  no ``env_rules``): the refusal at the boundary (the agent stays, senses again, gets -1; scored under
+  ``out_of_area``) and Park's noise schedule (to 0 over 10 % of the run).
 """
 
 from __future__ import annotations
