@@ -28,7 +28,7 @@ PACKAGE = "ste_bench"
 #: Layers, lowest first: a module may import its own layer and those before it, never a later one.
 #: A name is a module or a package (its submodules included); the root package counts as ``ste_bench``.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("_jit", "_arrays", "errors", "names", "config_values"),  # leaves: no ste_bench import but each other
+    ("_jit", "_arrays", "errors", "names", "config_values", "protocol"),  # leaves: no import but each other
     ("envs",),                                                 # env presets as data
     ("ste_bench", "gym_registration", "provenance"),           # the lazy package facade, run metadata
     ("sim",),                                                  # plume, sensor, scenarios
@@ -39,7 +39,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("checker", "report"),                                     # the contract test; tables, figures
     ("baselines",),                                            # training-free planners
     ("agents",),                                               # learned planners
-    ("sweep", "audit", "curve", "warm_kernels"),               # table cells; reward audits; validation curves; JIT cache
+    ("sweep", "audit", "curve", "warm_kernels"),               # table cells, reward audits, curves, JIT cache
     ("cli",),                                                  # the command line
     ("__main__",),
 )

@@ -126,8 +126,8 @@ DESCRIBED_FILES = sorted(
     and "data" not in p.relative_to(ROOT).parts)
 
 #: An issue number ("issue 22", "Issue #8", "issues 3 and 4"), or the work log's "the issue" / "this issue".
-_ISSUE_TALK = re.compile(r"\bissues? ?#?\d+|\b(?:the|this|that|an?) issue\b|\bissue's\b|\((?:items?|see item) \d+[^)]*\)"
-                         r"|\bof item \d+\b", re.IGNORECASE)
+_ISSUE_TALK = re.compile(r"\bissues? ?#?\d+|\b(?:the|this|that|an?) issue\b|\bissue's\b"
+                         r"|\((?:items?|see item) \d+[^)]*\)|\bof item \d+\b", re.IGNORECASE)
 
 
 def test_no_issue_numbers_or_work_log_talk_in_code_docs_or_tests():

@@ -36,6 +36,7 @@ import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .. import protocol
 from ..runner.records import CSV_NAME, MANIFEST_NAME, ResultsError, check_row_count, load_results, read_manifest
 from ..sim.mismatch import LEVELS, level_of, model_fields
 
@@ -80,10 +81,11 @@ class Folder:
 
     @property
     def pre_protocol(self) -> bool:
-        """A learned folder whose checkpoint was trained before the training protocol: its agent config
-        names no ``env_rules`` (``agents/common/env_rules.py``: trained under the suite's refusal,
-        scored under ``out_of_area``, exploration over 10 % of the run)."""
-        return self.learned and "env_rules" not in (self.planner_config.get("agent_config") or {})
+        """A learned folder whose checkpoint was trained before the training protocol (``protocol``:
+        version 0, its agent config names no ``env_rules``; trained under the suite's refusal, scored
+        under ``out_of_area``, exploration over 10 % of the run)."""
+        return self.learned and protocol.version_of(agent_config=self.planner_config.get("agent_config") or {}) \
+            == protocol.BEFORE
 
 
 def _rule_of(spec: dict) -> tuple[str, float]:

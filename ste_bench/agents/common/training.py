@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from ... import provenance
+from ... import protocol, provenance
 from ...envs import EnvSpec
 from ...runner import records
 from .binding import binding_difference, training_binding, training_dir, training_env
@@ -423,7 +423,8 @@ def train(trainer: Trainer, env: EnvSpec, profile: TrainingProfile, seed: int, o
             if manifest is None or not (directory / MODEL_NAME).exists():
                 if model is None:
                     model = trainer.build_model(vec_env, profile, seed)
-                manifest = {**binding, "schema": SCHEMA, "status": "running", "created": provenance.now_iso(),
+                manifest = {**binding, "schema": SCHEMA, "protocol": protocol.record(), "status": "running",
+                            "created": provenance.now_iso(),
                             "git_commit": provenance.git_commit(), "versions": _versions(), "env_steps": 0,
                             "grad_steps": 0, "episodes": 0, "wall_time_s": 0.0, "resumes": 0}
                 _cut_log(directory / LOG_NAME, 0)
