@@ -39,7 +39,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ste_bench import protocol
 from ste_bench.report import metrics as M
+from ste_bench.report import table_rows as T
 from ste_bench.runner.records import load_results
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -61,12 +63,12 @@ PLANNERS = ("infotaxis", "entrotaxis", "random_heading", "head_to_estimate",
             *(f"{STUDY}-{profile}{seed}-{mode}" for profile in ("short", "screen")
               for mode in ("stoch-feasible", "det") for seed in ("", "-seed1", "-seed2")))
 ENVS = ("env1", "env2", "real_a", "real_b")
-SIM_ENVS = ("env1", "env2")
+SIM_ENVS = T.SIM_ENVS
 
 # Table III's main rows: (label, key in the paper's Table III or None, folder pattern).  A pattern with
 # {profile} takes the best profile present (paper > long > short, as paper_tables/table3.md does) and
 # {seed} every training seed present ("" for seed 0, "-seed<N>" otherwise), pooled.
-PROFILE_ORDER = ("paper", "long", "short")
+PROFILE_ORDER = T.PROFILE_ORDER
 MAX_SEEDS = 10
 MAIN_ROWS = (
     ("Infotaxis", "infotaxis", "infotaxis"),
@@ -130,13 +132,14 @@ class Results:
         return self._dfs[d]
 
     def pre_protocol(self, env: str, folder: str) -> bool:
-        """True for a learned folder whose checkpoint was trained before the training protocol (its agent
-        config names no ``env_rules``: ``results_catalog.Folder.pre_protocol``)."""
+        """True for a learned folder whose checkpoint was trained before the training protocol
+        (``protocol.version_of``, the rule ``results_catalog.Folder.pre_protocol`` reads too)."""
         path = self.root / env / folder / "manifest.json"
         if not path.is_file():
             return False
         planner = json.loads(path.read_text())["config"]["planner"]["config"]
-        return "agent_config" in planner and "env_rules" not in planner["agent_config"]
+        config = planner.get("agent_config")
+        return config is not None and protocol.version_of(agent_config=config) == protocol.BEFORE
 
 
 def all_rows(res: Results, paper: dict) -> str:
