@@ -3,7 +3,7 @@ bits as freshly compiled code (``belief/_information_kernels.py`` says why that 
 inlined).  A cold process (an empty ``NUMBA_CACHE_DIR``: compiles and writes the cache), a warm one
 (loads it) and this test process (the repository's own cache) score the same beliefs with the
 default planners' kernels (exact scores, H(Z) only, concentrations, entropy) and the legacy rule's
-four (``reading_grid = "legacy"``); every value must agree
+four (``reading_grid = "legacy"``, ``belief/_legacy_grid_kernels.py``); every value must agree
 bit for bit.  The rule itself (kernels call only inline functions, no closures) is checked on every
 kernel of the module from its source, which costs no compilation."""
 
@@ -25,7 +25,8 @@ SCORE_BELIEFS = textwrap.dedent(
     """
     import sys
     import numpy as np
-    from ste_bench.belief.information import belief_entropy, information_scores, legacy_candidate_scores
+    from ste_bench.belief.information import belief_entropy, information_scores
+    from ste_bench.belief.legacy_grid import legacy_candidate_scores
     from ste_bench.belief.posterior import expected_posterior_trace, one_reading_posteriors
     from ste_bench.sim.plume import PlumeParams
     from ste_bench.sim.sensor import SensorModel
@@ -102,8 +103,9 @@ def _njit_decorator(node: ast.FunctionDef) -> str | None:
 
 
 @pytest.mark.parametrize("module, expected", [
-    ("_information_kernels", {"cell_scores_kernel", "hz_kernel", "legacy_infotaxis_kernel",
-                              "legacy_entrotaxis_public_kernel", "table_scores_kernel"}),
+    ("_information_kernels", {"cell_scores_kernel", "hz_kernel", "table_scores_kernel"}),
+    ("_legacy_grid_kernels", {"legacy_infotaxis_kernel", "legacy_infotaxis_public_kernel", "legacy_entrotaxis_kernel",
+                              "legacy_entrotaxis_public_kernel"}),
     ("_posterior_kernels", {"posterior_cells_kernel", "posterior_particles_kernel", "posterior_moments_kernel",
                             "space_aware_cost_kernel"}),
 ])

@@ -1,5 +1,5 @@
 """The legacy rule (``reading_grid="legacy"``: the lab's public Infotaxis / Entrotaxis code, literally;
-``belief.information``, "Legacy reading grid"): its 20 values, its two scores with either likelihood
+``belief.legacy_grid``, ``baselines.legacy_rule``): its 20 values, its two scores with either likelihood
 against the NumPy twin and on a hand-computed case, and the rule in both planners (config, decision,
 the public code's nanargmax)."""
 
@@ -13,16 +13,11 @@ import pytest
 
 from ste_bench import check_planner, make_planner
 from ste_bench.baselines.entrotaxis import Entrotaxis, EntrotaxisConfig
-from ste_bench.baselines.greedy import candidate_headings, public_argmax
+from ste_bench.baselines.greedy import candidate_headings
 from ste_bench.baselines.infotaxis import Infotaxis, InfotaxisConfig
-from ste_bench.belief.information import (
-    LegacyGrid,
-    information_scores,
-    legacy_candidate_scores,
-    legacy_scores,
-    make_legacy_grid,
-    predicted_concentrations,
-)
+from ste_bench.baselines.legacy_rule import public_argmax
+from ste_bench.belief.information import information_scores, predicted_concentrations
+from ste_bench.belief.legacy_grid import LegacyGrid, legacy_candidate_scores, legacy_scores, make_legacy_grid
 from ste_bench.belief.view import BeliefView
 from ste_bench.config_values import parse_config
 from ste_bench.planner import Observation

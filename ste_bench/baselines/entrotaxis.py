@@ -6,10 +6,7 @@ entropy H(Z) -- where the belief is least sure what the sensor will read.  H(Z) 
 decision's reading grid (one grid for all candidates, open end cells; ``ste_bench.belief.reading_grid``),
 so the scores of the candidates are comparable; on a fixed grid the discrete H(Z) is the differential
 entropy plus a constant, so the choice matches the continuous rule up to the discretisation.
-``reading_grid="legacy"`` scores instead as the lab's public code does: on its 20 values around the
-current reading, the entropy (bits) of p_j = S_j / sum_j S_j, S_j = sum_i w_i g_ij the belief's
-likelihood of reading value j (``ste_bench.belief.information``, "Legacy reading grid";
-``legacy_likelihood`` picks g).
+``reading_grid="legacy"`` scores as the lab's public Entrotaxis code does instead (``legacy_rule``).
 
 The candidate set, the exclusion of moves that leave the area and the tie rule are those of
 ``ste_bench.baselines.greedy`` (stated there once, shared with Infotaxis; the two planners do not import
@@ -22,9 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..belief.information import information_scores, legacy_candidate_scores
+from ..belief.information import information_scores
 from ..planner import Observation
 from .greedy import GreedyCandidatePlanner, InformationPlannerConfig
+from .legacy_rule import public_scores
 
 
 @dataclass(frozen=True)
@@ -43,8 +41,7 @@ class Entrotaxis(GreedyCandidatePlanner):
         """(K,) predictive entropy H(Z) of each feasible candidate, nats (legacy: the public code's
         score, bits)."""
         if self.cfg.legacy:
-            return legacy_candidate_scores(obs.belief, candidates, self.task.plume, self.task.sensor,
-                                           obs.reading, "entrotaxis", self.cfg.legacy_likelihood)[0]
+            return public_scores(obs, candidates, self.task, "entrotaxis", self.cfg.legacy_likelihood)
         hz, _, _ = information_scores(obs.belief, candidates, self.task.plume, self.task.sensor, want_mi=False,
                                       **self.cfg.grid_options)
         return hz

@@ -16,22 +16,12 @@ and ``dcee.py`` only say how they score a candidate.  Per decision:
        predictions (``belief.reading_grid.make_grid``), and one score per feasible candidate on it
        (``GreedyCandidatePlanner.candidate_scores``): I(p_k) for Infotaxis, H(Z_k) for Entrotaxis, and
        minus the expected cost after the next reading for space-aware infotaxis and DCEE.
-       With ``reading_grid = "legacy"`` the score is instead the lab's public code's, on its 20 values
-       around the current reading (``belief.reading_grid.make_legacy_grid``; the scores:
-       ``belief.information``, "Legacy reading grid"), bits.
     4. Ties: every feasible candidate within ``tie_tol`` (absolute, nats) of the best score is a winner,
        and the planner rng (handed to ``reset``) picks one uniformly (``pick_best``).  A fixed
        lowest-index rule would bias the search toward heading_offset in symmetric beliefs (e.g. the
        flat prior at the first step); the rng keeps runs reproducible per seed.
-       With ``reading_grid = "legacy"`` the choice is the public code's ``np.nanargmax``: the largest
-       score, exact ties to the first candidate in that code's order, headings -pi + 2 pi a / n,
-       a = 0..n-1 (``public_argmax``: the tied heading smallest when wrapped into [-pi, pi); with the
-       default 4 headings that is west, south, east, north).  No tolerance and no rng: the legacy
-       Infotaxis score scales with the likelihood's size, so an absolute tolerance would turn small
-       but distinct scores into ties.  Step 2 stays this suite's: a candidate landing ON the area's
-       edge is feasible here (``Task.contains``, the closed area), while the public code scores it NaN
-       (it keeps 0 < x < 60, 0 < y < 60, open); only a move landing exactly on the edge differs.  And
-       when every move leaves, the heading to the centre as above (the public nanargmax would raise).
+
+With ``reading_grid = "legacy"`` steps 3 and 4 are the lab's public code's instead (``legacy_rule``).
 
 The rule lives beside the baselines that use it, not in the core: nothing in ``ste_bench`` outside
 ``baselines/`` needs it.  Why these defaults: docs/conventions.md, section 7.
@@ -48,17 +38,17 @@ import numpy as np
 
 from ..belief.information import (
     DEFAULT_K_SIGMA,
-    DEFAULT_LEGACY_LIKELIHOOD,
     DEFAULT_METHOD,
     DEFAULT_N_CELLS,
     DEFAULT_READING_GRID,
     DEFAULT_SPACING,
-    check_legacy_likelihood,
 )
+from ..belief.legacy_grid import DEFAULT_LEGACY_LIKELIHOOD
 from ..belief.reading_grid import check_reading_grid
 from ..planner import Observation, Planner, Task
+from .legacy_rule import check_legacy_options, public_argmax
 
-#: Scores within this many nats of the best tie (rule step 4; not with the legacy rule).
+#: Scores within this many nats of the best tie (rule step 4).
 DEFAULT_TIE_TOL = 1e-12
 
 
@@ -77,16 +67,12 @@ class InformationPlannerConfig:
         method: "exact" (default) or "table" (tabulated cell probabilities, ~7x faster, scores within
             ~1e-4 relative; ``belief.information.cell_scores``).
         reading_grid: "predictive" (default: the grid above, over the whole predictive range) or
-            "legacy" (the lab's public code's rule: its scores on 20 values over
-            [max(0, z - 3 sigma_T(z)), z + 3 sigma_T(z)] around the current reading z, and its
-            nanargmax; ``belief.information``, "Legacy reading grid", and step 4 above).  The legacy
-            values have no cells and the legacy choice no tolerance, so n_cells, k_sigma, spacing,
-            method and tie_tol must stay at their defaults with it.  Recorded in ``config()`` only
-            when not "predictive" (``RECORDED_WHEN_SET``).
-        legacy_likelihood: the likelihood of the legacy scores: "suite" (default: the particle
-            filter's Gaussian, Eq. 3) or "public" (the public code's particle filter's:
-            sigma_T at (C + z) / 2, sigma squared in the normaliser, floored at 1e-200).  Only with
-            reading_grid = "legacy".  Recorded in ``config()`` only when not "suite".
+            "legacy" (the lab's public code's scores and nanargmax: ``legacy_rule``, which also checks
+            the options it fixes).  Recorded in ``config()`` only when not "predictive"
+            (``RECORDED_WHEN_SET``).
+        legacy_likelihood: the likelihood of the legacy scores, "suite" (default) or "public"
+            (``legacy_rule``); only with reading_grid = "legacy".  Recorded in ``config()`` only when
+            not "suite".
     """
 
     n_headings: int = 4
@@ -118,18 +104,7 @@ class InformationPlannerConfig:
         if self.method not in ("exact", "table"):
             raise ValueError(f"method={self.method!r} must be 'exact' or 'table'")
         check_reading_grid(self.reading_grid)
-        check_legacy_likelihood(self.legacy_likelihood)
-        if self.legacy:
-            fixed = {"n_cells": DEFAULT_N_CELLS, "k_sigma": DEFAULT_K_SIGMA, "spacing": DEFAULT_SPACING,
-                     "method": DEFAULT_METHOD, "tie_tol": DEFAULT_TIE_TOL}
-            changed = [f"{k}={getattr(self, k)!r}" for k, v in fixed.items() if getattr(self, k) != v]
-            if changed:
-                raise ValueError(f"{', '.join(changed)} cannot be combined with reading_grid='legacy' "
-                                 "(its 20 fixed values have no cells and only the exact scores, and its "
-                                 "choice is the public code's nanargmax, no tolerance)")
-        elif self.legacy_likelihood != DEFAULT_LEGACY_LIKELIHOOD:
-            raise ValueError(f"legacy_likelihood={self.legacy_likelihood!r} needs reading_grid='legacy' "
-                             f"(got reading_grid={self.reading_grid!r})")
+        check_legacy_options(self)
 
     @property
     def legacy(self) -> bool:
@@ -139,7 +114,7 @@ class InformationPlannerConfig:
     @property
     def grid_options(self) -> dict:
         """The keyword arguments of ``information.information_scores`` that this config sets (the
-        default grid only; the legacy rule scores with ``information.legacy_candidate_scores``)."""
+        default grid only)."""
         return {"n_cells": self.n_cells, "k_sigma": self.k_sigma, "spacing": self.spacing,
                 "method": self.method}
 
@@ -166,18 +141,6 @@ def pick_best(scores: np.ndarray, tie_tol: float, rng: np.random.Generator) -> i
     """Index of the largest score; ties (within tie_tol) broken uniformly with ``rng`` (rule step 4)."""
     best = np.flatnonzero(scores >= scores.max() - tie_tol)
     return int(best[0]) if best.size == 1 else int(best[rng.integers(best.size)])
-
-
-def public_argmax(headings: np.ndarray, scores: np.ndarray) -> int:
-    """The public code's ``np.nanargmax`` on this suite's candidates (rule step 4, legacy): the index of
-    the largest finite score, exact ties to the heading smallest when wrapped into [-pi, pi) (the
-    public code's candidate order, -pi + 2 pi a / n).  ``scores`` must have a finite entry."""
-    finite = np.isfinite(scores)
-    best = np.flatnonzero(finite & (scores == scores[finite].max()))
-    if best.size == 1:
-        return int(best[0])
-    wrapped = np.mod(headings[best] + math.pi, 2.0 * math.pi) - math.pi
-    return int(best[np.argmin(wrapped)])
 
 
 def choose_heading(task: Task, position, headings: np.ndarray, scores: np.ndarray, tie_tol: float,
@@ -232,4 +195,4 @@ class GreedyCandidatePlanner(Planner):
 
 
 __all__ = ["DEFAULT_TIE_TOL", "GreedyCandidatePlanner", "InformationPlannerConfig", "candidate_headings",
-           "choose_heading", "feasible_candidates", "heading_to_centre", "pick_best", "public_argmax"]
+           "choose_heading", "feasible_candidates", "heading_to_centre", "pick_best"]

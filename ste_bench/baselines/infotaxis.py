@@ -6,9 +6,7 @@ reduction of the particle belief (paper Eq. IG).  The candidate set, the exclusi
 the area and the tie rule are those of ``ste_bench.baselines.greedy`` (stated there once, shared with
 Entrotaxis); the maths and the reading-grid convention live in ``ste_bench.belief.information`` and
 ``ste_bench.belief.reading_grid``.  This module is only the score: I(p_k) on the decision's grid.
-``reading_grid="legacy"`` scores instead as the lab's public code does: on its 20 values around the
-current reading, sum_j S_j (H(w) - H(w'_j)) with the un-normalised S_j = sum_i w_i g_ij, in bits
-(``ste_bench.belief.information``, "Legacy reading grid"; ``legacy_likelihood`` picks g).
+``reading_grid="legacy"`` scores as the lab's public Infotaxis code does instead (``legacy_rule``).
 """
 
 from __future__ import annotations
@@ -17,9 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..belief.information import information_scores, legacy_candidate_scores
+from ..belief.information import information_scores
 from ..planner import Observation
 from .greedy import GreedyCandidatePlanner, InformationPlannerConfig
+from .legacy_rule import public_scores
 
 
 @dataclass(frozen=True)
@@ -38,8 +37,7 @@ class Infotaxis(GreedyCandidatePlanner):
         """(K,) mutual information (Eq. IG) of each feasible candidate, nats (legacy: the public code's
         score, bits)."""
         if self.cfg.legacy:
-            return legacy_candidate_scores(obs.belief, candidates, self.task.plume, self.task.sensor,
-                                           obs.reading, "infotaxis", self.cfg.legacy_likelihood)[0]
+            return public_scores(obs, candidates, self.task, "infotaxis", self.cfg.legacy_likelihood)
         _, mi, _ = information_scores(obs.belief, candidates, self.task.plume, self.task.sensor,
                                       **self.cfg.grid_options)
         return mi

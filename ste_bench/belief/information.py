@@ -9,9 +9,7 @@ Future readings are discretised (the paper's sum over z_hat in Eq. IG), and the 
 convention, shared by every function here and by every consumer (Infotaxis, Entrotaxis, the DRL
 rewards): the reading grid of ``belief.reading_grid`` (one grid per decision for all candidates, open
 end cells, exact Gaussian cell masses, edges uniform in the variance-stabilised reading, 50 cells by
-default; stated in full there).  ``ReadingGrid`` and ``make_grid`` are re-exported here, as are the
-legacy values of the public code (``LegacyGrid``, ``make_legacy_grid``), whose scores are not H(Z)
-or MI ("Legacy reading grid" below).
+default; stated in full there).  ``ReadingGrid`` and ``make_grid`` are re-exported here.
 
 Mutual information (Eq. IG) is computed with the identity
     I(p_k) = H(Z_k) - sum_i w_i H(Z_k | theta_i),
@@ -25,38 +23,8 @@ needs no per-cell posterior pass.  Entropies are in nats.
 Entrotaxis (Hutchinson et al. 2018) maximises H(Z_k), the first term, on the same grid.
 
 Legacy reading grid (``reading_grid="legacy"``; an explanatory option, not the default)
-    The scores of the lab's public Infotaxis / Entrotaxis code (Park's IROS_RDDPG-STE,
-    ``infotaxis/4dir/infotaxis.py``, ``entrotaxis/4dir/entrotaxis.py``; its particle likelihood from
-    gym_ste_v2's ``envs/common/particle_filter.py``, all read for the legacy reading grid), literally, on this suite's
-    belief, plume (C_ik of Eq. 1) and sensor model.  They are neither H(Z) nor the MI above, so they
-    have their own functions (``legacy_scores``, ``legacy_candidate_scores``) and units (bits: the
-    public code takes log2 in both).  Per decision, with z the current reading:
-        z_j, j = 0..19: the public code's 20 values around z (``belief.reading_grid``, "Legacy
-            reading values": linspace(max(0, z - 3 s), z + 3 s, 20), s = sigma_T(z));
-        g_ikj: the likelihood of reading z_j at candidate k under particle i, by
-            ``legacy_likelihood``:
-            "suite" (default): N(z_j; C_ik, sigma_T(C_ik)^2), the density the particle filter
-                weighs with (Eq. 3);
-            "public": the public particle filter's own, 1 / (sqrt(2 pi) sigma^2) exp(-(z_j - C_ik)^2
-                / (2 sigma^2)) with sigma = sigma_T((C_ik + z_j) / 2) = sqrt((beta (C_ik + z_j) / 2)^2
-                + sigma_env^2) (sigma SQUARED in the normaliser, as that code writes it, so it is not
-                a normalised density), floored at 1e-200 (as is a NaN there);
-        u_ikj = w_i g_ikj,   S_kj = sum_i u_ikj        (never normalised: not over j, not per particle)
-        Infotaxis:  score_k = sum_j S_kj (H(w) - H(w'_kj)),  w'_kj = u_kj / S_kj,
-                    H(v) = -sum_i v_i log2 v_i (0 log 0 = 0); a value with S_kj = 0 contributes 0
-                    (the public code turns that term's NaN into 0);
-        Entrotaxis: p_kj = S_kj / sum_j' S_kj',  score_k = -sum_j p_kj log2 p_kj  (0 when every
-                    S_kj = 0, where the public code's 0 / 0 would give NaN).
-    Infotaxis' score is the expected entropy reduction weighted by the un-normalised S_kj, so it
-    scales with the likelihood's size: a candidate whose predictions lie far from every z_j (e.g. a
-    step into the plume from a low reading) has tiny S_kj and scores near 0, whatever it would
-    teach.  The planners take the public code's np.nanargmax (``baselines.greedy``, step 4).
-    Numerics (``_information_kernels``, ``_legacy_scores``): the densities in linear space, as the
-    public code, with the filter's clamps on C and |z - C| (never binding on a physical input);
-    H(w'_kj) through log u = log w + log g, so no 0 log 0 and no log per (particle, value).  The NumPy
-    twin ``tests/reference/numpy_legacy_grid.py`` evaluates the rule literally, with loops; the tests
-    compare them, and both on a hand-computed 3-particle case.  No "table" method, no n_cells /
-    k_sigma / spacing.
+    The lab's public code's scores on its 20 values around the current reading, neither H(Z) nor MI:
+    stated and computed in ``belief.legacy_grid``.
 
 Layout: this module is the public API (validation, shapes, units); the Numba kernels it calls are in
 ``belief._information_kernels``, the grid in ``belief.reading_grid``.
@@ -77,10 +45,6 @@ from ._information_kernels import (
     concentrations_kernel,
     entropy_kernel,
     hz_kernel,
-    legacy_entrotaxis_kernel,
-    legacy_entrotaxis_public_kernel,
-    legacy_infotaxis_kernel,
-    legacy_infotaxis_public_kernel,
     table_scores_kernel,
 )
 from .reading_grid import (
@@ -89,10 +53,8 @@ from .reading_grid import (
     DEFAULT_READING_GRID,
     DEFAULT_SPACING,
     READING_GRIDS,
-    LegacyGrid,
     ReadingGrid,
     make_grid,
-    make_legacy_grid,
     stabilise,
 )
 from .view import BeliefView
@@ -100,23 +62,6 @@ from .view import BeliefView
 #: Default scoring method ("exact" or "table", see ``cell_scores``) and the table's node density.
 DEFAULT_METHOD = "exact"
 DEFAULT_NODES_PER_SIGMA = 20.0
-#: The legacy scores' likelihoods ("Legacy reading grid"): the suite's filter likelihood or the public code's.
-LEGACY_LIKELIHOODS = ("suite", "public")
-DEFAULT_LEGACY_LIKELIHOOD = "suite"
-#: The legacy scores: the public code's Infotaxis and Entrotaxis.
-LEGACY_SCORES = ("infotaxis", "entrotaxis")
-_LEGACY_KERNELS = {("infotaxis", "suite"): legacy_infotaxis_kernel,
-                   ("infotaxis", "public"): legacy_infotaxis_public_kernel,
-                   ("entrotaxis", "suite"): legacy_entrotaxis_kernel,
-                   ("entrotaxis", "public"): legacy_entrotaxis_public_kernel}
-
-
-def check_legacy_likelihood(legacy_likelihood: str) -> str:
-    """``legacy_likelihood`` itself when it is one of ``LEGACY_LIKELIHOODS``; else a one-line ValueError."""
-    if legacy_likelihood not in LEGACY_LIKELIHOODS:
-        raise ValueError(f"legacy_likelihood={legacy_likelihood!r} must be one of "
-                         + ", ".join(repr(v) for v in LEGACY_LIKELIHOODS))
-    return legacy_likelihood
 
 
 def _as_arrays(belief_or_arrays):
@@ -211,8 +156,7 @@ def information_scores(
         candidates: (K, 2) candidate sensing positions, m.
         plume, sensor: the models the filter assumes.
         grid: the decision's reading grid; None builds the default one from the candidates' predicted
-            concentrations with ``make_grid(C, sensor, n_cells, k_sigma, spacing)``.  (The legacy
-            values score otherwise: ``legacy_candidate_scores``.)
+            concentrations with ``make_grid(C, sensor, n_cells, k_sigma, spacing)``.
         want_mi: False skips the conditional-entropy term (Entrotaxis needs H(Z) only); the returned
             MI is then all NaN.
         method, nodes_per_sigma: "exact" (default) or "table", see ``cell_scores``.
@@ -221,9 +165,8 @@ def information_scores(
         (predictive_entropy (K,), mutual_information (K,), grid), entropies in nats.
     """
     if grid is not None and not isinstance(grid, ReadingGrid):
-        hint = ("; the legacy values have their own scores: legacy_candidate_scores"
-                if isinstance(grid, LegacyGrid) else "")
-        raise TypeError(f"grid must be a ReadingGrid (see make_grid), got {type(grid).__name__}{hint}")
+        raise TypeError(f"grid must be a ReadingGrid (see make_grid; the legacy values score with "
+                        f"legacy_grid.legacy_candidate_scores), got {type(grid).__name__}")
     x, y, q, w = _as_arrays(belief_or_arrays)
     w = _as_weights(w)
     cand = _as_candidates(candidates)
@@ -235,39 +178,6 @@ def information_scores(
                             nodes_per_sigma=nodes_per_sigma)
     mi = hz - hcond if want_mi else np.full_like(hz, np.nan)
     return hz, mi, grid
-
-
-def legacy_candidate_scores(
-    belief_or_arrays,
-    candidates,
-    plume: PlumeParams,
-    sensor: SensorModel,
-    reading: float,
-    score: str,
-    likelihood: str = DEFAULT_LEGACY_LIKELIHOOD,
-    grid: LegacyGrid | None = None,
-) -> tuple[np.ndarray, LegacyGrid]:
-    """The public code's Infotaxis or Entrotaxis score of every candidate (module docstring, "Legacy
-    reading grid"), bits.
-
-    Args:
-        belief_or_arrays: a BeliefView or an (x, y, q, weights) tuple of (N,) arrays (weights
-            normalised).
-        candidates: (K, 2) candidate sensing positions, m.
-        plume, sensor: the models the filter assumes.
-        reading: the current reading z the values are centred on (ignored when ``grid`` is given).
-        score: "infotaxis" or "entrotaxis".
-        likelihood: "suite" (default: the filter's Eq. 3) or "public" (the public code's).
-        grid: the decision's values; None makes them with ``make_legacy_grid(reading, sensor)``.
-
-    Returns:
-        (scores (K,), grid).
-    """
-    arrays = _as_arrays(belief_or_arrays)
-    conc = predicted_concentrations(arrays, candidates, plume)
-    if grid is None:
-        grid = make_legacy_grid(reading, sensor)
-    return legacy_scores(conc, arrays[3], sensor, grid, score, likelihood), grid
 
 
 def _score_buffers(conc, weights):
@@ -320,32 +230,6 @@ def cell_scores(conc, weights, sensor: SensorModel, grid: ReadingGrid, want_mi: 
     return hz, hcond
 
 
-def legacy_scores(conc, weights, sensor: SensorModel, grid: LegacyGrid, score: str,
-                  likelihood: str = DEFAULT_LEGACY_LIKELIHOOD) -> np.ndarray:
-    """The public code's Infotaxis or Entrotaxis score on the legacy values (module docstring, "Legacy
-    reading grid"), from precomputed concentrations.
-
-    Args:
-        conc: (K, N) predicted concentrations C_ik.
-        weights: (N,) normalised weights.
-        sensor: the sensor model (sigma_env, beta).
-        grid: the decision's ``LegacyGrid`` (``make_legacy_grid(z, sensor)``).
-        score: "infotaxis" (sum_j S_j (H(w) - H(w'_j))) or "entrotaxis" (the entropy of S_j / sum S).
-        likelihood: "suite" (default) or "public".
-
-    Returns:
-        (K,) scores, bits.
-    """
-    if not isinstance(grid, LegacyGrid):
-        raise TypeError(f"grid must be a LegacyGrid (see make_legacy_grid), got {type(grid).__name__}")
-    if score not in LEGACY_SCORES:
-        raise ValueError(f"score={score!r} must be one of " + ", ".join(repr(v) for v in LEGACY_SCORES))
-    check_legacy_likelihood(likelihood)
-    conc, w, out, _ = _score_buffers(conc, weights)
-    _LEGACY_KERNELS[score, likelihood](conc, w, sensor.sigma_env, sensor.beta, grid.points, out)
-    return out
-
-
 def mutual_information(
     belief_or_arrays,
     candidates,
@@ -389,26 +273,18 @@ def predictive_entropy(
 
 __all__ = [
     "DEFAULT_K_SIGMA",
-    "DEFAULT_LEGACY_LIKELIHOOD",
     "DEFAULT_METHOD",
     "DEFAULT_NODES_PER_SIGMA",
     "DEFAULT_N_CELLS",
     "DEFAULT_READING_GRID",
     "DEFAULT_SPACING",
     "KERNEL_T_CUT",
-    "LEGACY_LIKELIHOODS",
-    "LEGACY_SCORES",
     "READING_GRIDS",
-    "LegacyGrid",
     "ReadingGrid",
     "belief_entropy",
     "cell_scores",
-    "check_legacy_likelihood",
     "information_scores",
-    "legacy_candidate_scores",
-    "legacy_scores",
     "make_grid",
-    "make_legacy_grid",
     "mutual_information",
     "predicted_concentrations",
     "predictive_entropy",

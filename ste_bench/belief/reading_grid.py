@@ -28,33 +28,9 @@ Reading grid convention (``ReadingGrid``, ``make_grid``)
 
 The choice and its evidence are recorded in docs/conventions.md, section 6.
 
-Legacy reading values (``reading_grid = "legacy"``; ``LegacyGrid``, ``make_legacy_grid``)
-    The future-reading values of the lab's public Infotaxis / Entrotaxis code (Park's IROS_RDDPG-STE,
-    ``infotaxis/<n>dir/infotaxis.py`` and ``entrotaxis/<n>dir/entrotaxis.py``, read for the legacy reading grid),
-    kept as an explanatory option beside the default above; they are NOT a grid of cells but 20
-    values at which a likelihood is evaluated.  That code's rule, on this sensor model (sigma_env,
-    beta; the public code's env_sig and sensor_sig_m):
-
-    * s = sqrt((z beta)^2 + sigma_env^2), z the agent's CURRENT reading (the public code's
-      ``measure``, the observation's latest gas reading): this sensor model's sigma_T evaluated at
-      z (Eq. 2; ``SensorModel.sigma_total(z)``), for a negative z too (z enters squared).  The public
-      code replaces s = 0 by 1e-10; here s >= sigma_env >= ``sim.sensor.MIN_SIGMA_ENV`` > 0, so that
-      never applies.
-    * lo = max(0, z - 3 s), hi = z + 3 s, z_j = lo + (j (hi - lo)) / 19, j = 0..19, in the public
-      code's order of operations (so the values are its values bit for bit): the LOWER END is raised
-      to 0 and the values are then evenly spaced from it to hi; no value is clipped on its own, so
-      they are distinct and increasing whenever hi > 0.  When hi <= 0 (a reading far below 0,
-      possible only with beta < 1/3) the public rule runs from 0 DOWN to hi, and so does this one:
-      the values are then decreasing and <= 0.  One set of values per decision, shared by every
-      candidate and particle.
-    * How the two planners score a candidate on them (the public code's scores, not H(Z) or the
-      MI of the default grid): ``belief.information``, "Legacy reading grid".
-    ``LegacyGrid`` checks only that the values are finite (any count >= 1, so that tests can score
-    a hand-computable case on 2 or 3 values); ``make_legacy_grid`` makes the public 20.
-    (Before the public rule was implemented literally, this option clipped each value at 0
-    separately, around sigma_T(max(z, 0)), and
-    normalised each particle's likelihoods over the 20 values; that rule was not the public code's
-    and is gone.)
+Legacy reading values (``reading_grid = "legacy"``)
+    The lab's public code's 20 future-reading values around the current reading, an explanatory option
+    beside the default above (not a grid of cells): stated and made in ``belief.legacy_grid``.
 """
 
 from __future__ import annotations
@@ -112,9 +88,6 @@ class ReadingGrid:
 #: The reading-grid conventions: "predictive" (the default above) and "legacy" (the public code's values).
 READING_GRIDS = ("predictive", "legacy")
 DEFAULT_READING_GRID = "predictive"
-#: The legacy rule's point count and half-width (in sigma_T(z) units) around the current reading.
-LEGACY_N_POINTS = 20
-LEGACY_HALF_WIDTH = 3.0
 
 
 def check_reading_grid(reading_grid: str) -> str:
@@ -123,59 +96,6 @@ def check_reading_grid(reading_grid: str) -> str:
         raise ValueError(f"reading_grid={reading_grid!r} must be one of "
                          + ", ".join(repr(g) for g in READING_GRIDS))
     return reading_grid
-
-
-@dataclass(frozen=True, eq=False)
-class LegacyGrid:
-    """The legacy rule's future-reading values (module docstring: "Legacy reading values").
-
-    Attributes:
-        points: (J,) read-only finite values z_j, concentration units (J = 20 from
-            ``make_legacy_grid``).
-        reading: the current reading z they are centred on.
-        sigma: s = sigma_T(z), the half-width's unit.
-    """
-
-    points: np.ndarray
-    reading: float
-    sigma: float
-
-    def __post_init__(self) -> None:
-        p = np.ascontiguousarray(self.points, dtype=np.float64)
-        if p.ndim != 1 or p.shape[0] < 1 or not np.all(np.isfinite(p)):
-            raise ValueError(f"legacy reading values must be a 1-D array of finite values, got shape {p.shape}")
-        p.flags.writeable = False
-        object.__setattr__(self, "points", p)
-
-    @property
-    def n_points(self) -> int:
-        return self.points.shape[0]
-
-
-def make_legacy_grid(reading: float, sensor: SensorModel) -> LegacyGrid:
-    """The public code's 20 values around the current reading: z_j = lo + (j (hi - lo)) / 19 with
-    lo = max(0, z - 3 s), hi = z + 3 s, s = sigma_T(z) = sqrt((z beta)^2 + sigma_env^2) (module
-    docstring: "Legacy reading values").
-
-    Args:
-        reading: the agent's current (latest) reading z, concentration units, finite.
-        sensor: the sensor model the filter assumes (sigma_env, beta).
-
-    Raises:
-        ValueError: ``reading`` is not finite, or so large (|z beta| ~ 1e154) that the values are not.
-    """
-    z = float(reading)
-    if not math.isfinite(z):
-        raise ValueError(f"reading={reading!r} must be finite to centre the legacy reading values")
-    zb = z * sensor.beta
-    s = math.sqrt(zb * zb + sensor.sigma_env * sensor.sigma_env)
-    lo = max(0.0, z - LEGACY_HALF_WIDTH * s)
-    hi = z + LEGACY_HALF_WIDTH * s
-    with np.errstate(over="ignore", invalid="ignore"):
-        points = lo + (np.arange(LEGACY_N_POINTS, dtype=np.float64) * (hi - lo)) / (LEGACY_N_POINTS - 1)
-    if not (math.isfinite(hi) and np.all(np.isfinite(points))):
-        raise ValueError(f"reading={reading!r} is too large for finite legacy reading values")
-    return LegacyGrid(points, z, s)
 
 
 def stabilise(z, sensor: SensorModel):
@@ -251,6 +171,5 @@ def make_grid(
     return ReadingGrid(edges)
 
 
-__all__ = ["DEFAULT_K_SIGMA", "DEFAULT_N_CELLS", "DEFAULT_READING_GRID", "DEFAULT_SPACING", "LEGACY_HALF_WIDTH",
-           "LEGACY_N_POINTS", "READING_GRIDS", "LegacyGrid", "ReadingGrid", "check_reading_grid", "make_grid",
-           "make_legacy_grid", "stabilise", "unstabilise"]
+__all__ = ["DEFAULT_K_SIGMA", "DEFAULT_N_CELLS", "DEFAULT_READING_GRID", "DEFAULT_SPACING", "READING_GRIDS",
+           "ReadingGrid", "check_reading_grid", "make_grid", "stabilise", "unstabilise"]

@@ -1,5 +1,5 @@
 """Plain-NumPy twin of the legacy rule (``reading_grid="legacy"``: the lab's public Infotaxis / Entrotaxis
-code; ``ste_bench.belief.information``, "Legacy reading grid").  Written from the rule, literally and
+code; ``ste_bench.belief.legacy_grid``).  Written from the rule, literally and
 with loops (over candidates and values; NumPy only across particles), sharing nothing with the kernel:
 no log-domain shortcut, the posterior w'_j formed and its entropy taken as written.
 
