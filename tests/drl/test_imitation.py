@@ -14,6 +14,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from ste_bench.agents.cig_rl import CIGRL, CIGRLConfig
 from ste_bench.agents.cig_rl.imitation import expert_heading, heading_to_action, imitation_loss
+from ste_bench.agents.cig_rl.imitation_sac import ImitationSAC
+from ste_bench.agents.cig_rl.sac import CuriositySAC
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.baselines.infotaxis import Infotaxis
 from ste_bench.envs import load_env
@@ -44,8 +46,8 @@ def test_imitation_loss_is_zero_on_the_expert_heading_and_ignores_unlabelled_row
 
 def test_off_by_default_a_model_saves_no_imitation_state():
     model = build(n=10)
-    assert model.imitation_weight == 0.0 and "imitation_weight" not in model.__dict__
-    assert model.replay_buffer.expert_headings is None
+    assert CIGRL().model_class is CuriositySAC and CIGRL(variant="imitate1").model_class is ImitationSAC
+    assert not hasattr(model, "imitation_weight") and not hasattr(model.replay_buffer, "expert_headings")
     assert CIGRL().config_dict().get("imitation_weight") is None
     assert CIGRL.variant_config("imitate0.5") == CIGRLConfig(imitation_weight=0.5)
     with pytest.raises(ValueError, match="imitation_weight"):
@@ -54,12 +56,10 @@ def test_off_by_default_a_model_saves_no_imitation_state():
 
 def test_the_imitation_loss_pulls_the_actor_to_the_expert_heading():
     """A buffer whose every transition is labelled +y (pi/2): with a large weight the actor's mean
-    action goes to 0.5; without the loss (w = 0, the same seeds) it does not."""
+    action goes to 0.5; without the loss (plain ``CuriositySAC``, the same seeds) it does not."""
 
     def mean_action(weight):
-        model = build(n=300)
-        model.imitation_weight = weight
-        model.attach_curiosity()
+        model = build(n=300, cls=ImitationSAC, imitation_weight=weight) if weight > 0 else build(n=300)
         buf = model.replay_buffer
         if weight > 0:
             buf.expert_headings[:] = math.pi / 2
@@ -104,10 +104,8 @@ def test_expert_heading_is_infotaxis_on_the_training_env():
 
 
 def test_imitation_needs_one_training_env():
-    from ste_bench.agents.cig_rl.sac import CuriositySAC
-
     with pytest.raises(ValueError, match="one training env"):
-        CuriositySAC("MlpPolicy", DummyVecEnv([_Box, _Box]), imitation_weight=1.0, learning_starts=0,
+        ImitationSAC("MlpPolicy", DummyVecEnv([_Box, _Box]), imitation_weight=1.0, learning_starts=0,
                      buffer_size=50, device="cpu").set_logger(configure(None, [""]))
 
 

@@ -1,6 +1,6 @@
-"""The imitation arm repaired and controlled (``cig_rl/sac.py``): a cap on SAC's alpha (``ent_coef_max``,
-variant ``alpha_max<x>``), the DAgger control (``behaviour_cloning``, variant ``dagger``: the same labels,
-behaviour cloning, no critic), and the critics' value range in every SAC training log."""
+"""The imitation arm repaired and controlled (``cig_rl/imitation_sac.py``): a cap on SAC's alpha
+(``ent_coef_max``, variant ``alpha_max<x>``), the DAgger control (``behaviour_cloning``, variant ``dagger``:
+the same labels, behaviour cloning, no critic), and the critics' value range in every SAC training log."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ import pytest
 import torch as th
 
 from ste_bench.agents.cig_rl import CIGRL, CIGRLConfig
-from ste_bench.agents.cig_rl.sac import BehaviourCloningSAC, CuriositySAC
+from ste_bench.agents.cig_rl.imitation_sac import BehaviourCloningSAC, ImitationSAC
+from ste_bench.agents.cig_rl.sac import CuriositySAC
 from ste_bench.agents.common import checkpoint as ckpt
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.common.training import LOG_COLUMNS, PREVIOUS_LOG_COLUMNS, _cut_log, train
@@ -48,10 +49,7 @@ def test_the_cap_holds_alpha_at_or_below_it_and_without_it_alpha_grows_past():
 
 
 def test_the_dagger_control_trains_the_actor_on_the_labels_alone():
-    model = build(n=300)
-    model.__class__ = BehaviourCloningSAC  # the same model, with the control's update
-    model.imitation_weight = 1.0
-    model.attach_curiosity()
+    model = build(n=300, cls=BehaviourCloningSAC, imitation_weight=1.0)
     model.replay_buffer.expert_headings[:] = math.pi / 2
     frozen = {name: [p.detach().clone() for p in module.parameters()]
               for name, module in (("critic", model.critic), ("critic_target", model.critic_target),
@@ -99,7 +97,11 @@ def test_the_variants_and_their_refusals():
         assert "\n" not in str(info.value)
     with pytest.raises(ValueError, match="needs the Infotaxis labels"):
         BehaviourCloningSAC("MlpPolicy", None)
+    with pytest.raises(ValueError, match="needs the Infotaxis labels"):
+        ImitationSAC("MlpPolicy", None)
+    assert CIGRL(variant="alpha_max1").model_class is CuriositySAC  # the cap is SAC's, imitation or not
     assert CIGRL(variant="dagger").model_class is BehaviourCloningSAC and CIGRL().model_class is CuriositySAC
+    assert CIGRL(variant="imitate1+alpha_max1").model_class is ImitationSAC
 
 
 def test_a_capped_training_logs_alpha_and_q_and_keeps_its_cap_through_a_resume(tmp_path):

@@ -47,12 +47,13 @@ def _two_pass_on_sample(model):
     return on_sample
 
 
-def build(seed=0, n=600, reference=False):
-    """CIG-RL's sizes (256 -> 64, batch 256, curiosity on, decoupled), a buffer of n random transitions."""
-    model = CuriositySAC("MlpPolicy", DummyVecEnv([_Box]), curiosity=CuriosityConfig(), belief_dim=BELIEF,
-                         learning_rate=3e-4, buffer_size=n, batch_size=BATCH, learning_starts=0,
-                         ent_coef="auto", policy_kwargs={"net_arch": [256, 64]}, seed=seed, device="cpu",
-                         verbose=0)
+def build(seed=0, n=600, reference=False, cls=CuriositySAC, **kwargs):
+    """CIG-RL's sizes (256 -> 64, batch 256, curiosity on, decoupled), a buffer of n random transitions;
+    ``cls`` (a subclass of ``CuriositySAC``) with ``kwargs``, its own arguments."""
+    model = cls("MlpPolicy", DummyVecEnv([_Box]), curiosity=CuriosityConfig(), belief_dim=BELIEF,
+                learning_rate=3e-4, buffer_size=n, batch_size=BATCH, learning_starts=0,
+                ent_coef="auto", policy_kwargs={"net_arch": [256, 64]}, seed=seed, device="cpu",
+                verbose=0, **kwargs)
     model.set_logger(configure(None, [""]))
     rng = np.random.default_rng(1)
     for _ in range(n):

@@ -1,7 +1,8 @@
 """CIG-RL (the paper, Sec. IV): the agent (``agent``: method card, config, variants), its SAC extension
 (``sac``: the curiosity reward through the replay buffer), the curiosity module (``curiosity``,
-``curiosity_config``) and the labelled imitation variant (``imitation``).  Importing this package loads
-the agent only; torch is imported when a model is built or loaded."""
+``curiosity_config``) and the labelled imitation variant (``imitation``: its labels and loss;
+``imitation_sac``: its SAC and DAgger control).  Importing this package loads the agent only; torch is
+imported when a model is built or loaded."""
 
 from .agent import CIGRL, CIGRLConfig
 

@@ -185,11 +185,11 @@ class CIGRLConfig:
             learner's states, an expert warm-up, an auxiliary actor loss w * mean|Q| * L_imit); 0 is
             off.  NOT the paper's method: a labelled variant that measures how far SAC is from what
             the state allows.
-        ent_coef_max: a cap on SAC's tuned entropy coefficient alpha (``CuriositySAC``); 0 is none.
-            Why: under the imitation term the tuning raises alpha without bound (``sac._cap_ent_coef``).
+        ent_coef_max: a cap on SAC's tuned entropy coefficient alpha (``CuriositySAC``); 0 is none.  Why:
+            under the imitation term the tuning raises alpha without bound (``sac._cap_ent_coef``).
         behaviour_cloning: the imitation arm's DAgger control: the same Infotaxis labels on the
-            learner's own states, the actor trained on them alone, no critic (``sac.BehaviourCloningSAC``);
-            needs ``imitation_weight`` > 0.
+            learner's own states, the actor trained on them alone, no critic
+            (``imitation_sac.BehaviourCloningSAC``); needs ``imitation_weight`` > 0.
         info_obs: add each of 8 evenly spaced headings' expected information to the belief part of
             the state (``common/information_state.py``; the ``info_obs`` variant).
         env_rules: the training env's episode rules where they differ from the env preset's
@@ -322,11 +322,13 @@ class CIGRL(SB3Planner):
 
     @property
     def model_class(self):
-        """``CuriositySAC``, or ``BehaviourCloningSAC`` for the DAgger control (``behaviour_cloning``)."""
-        if self.cfg.behaviour_cloning:
-            from .sac import BehaviourCloningSAC
+        """``sac.CuriositySAC`` (plain CIG-RL), or from ``imitation_sac.py`` ``BehaviourCloningSAC`` for the
+        DAgger control (``behaviour_cloning``) and ``ImitationSAC`` for the imitation arm
+        (``imitation_weight`` > 0)."""
+        if self.cfg.behaviour_cloning or self.cfg.imitation_weight > 0:
+            from . import imitation_sac
 
-            return BehaviourCloningSAC
+            return imitation_sac.BehaviourCloningSAC if self.cfg.behaviour_cloning else imitation_sac.ImitationSAC
         return super().model_class
 
     def checkpoint_objects(self) -> dict:
@@ -335,12 +337,13 @@ class CIGRL(SB3Planner):
 
     def build_model(self, vec_env, profile, seed: int):
         cfg = self.cfg
+        imitation = {"imitation_weight": cfg.imitation_weight} if cfg.imitation_weight > 0 else {}
         return self.model_class(
             "MlpPolicy", vec_env, curiosity=cfg.curiosity, belief_dim=vec_env.observation_space.shape[0] - 2,
             learning_rate=cfg.learning_rate, buffer_size=profile.buffer_size, batch_size=profile.batch_size,
             learning_starts=profile.learning_starts, gamma=cfg.gamma, tau=cfg.tau, train_freq=cfg.train_freq,
-            gradient_steps=cfg.gradient_steps, **cfg.sb3_entropy_args(), imitation_weight=cfg.imitation_weight,
-            ent_coef_max=cfg.ent_coef_max,
+            gradient_steps=cfg.gradient_steps, **cfg.sb3_entropy_args(), ent_coef_max=cfg.ent_coef_max,
+            **imitation,
             policy_kwargs={"net_arch": list(cfg.net_arch)}, seed=seed, device="cpu", verbose=0,
         )
 

@@ -4,14 +4,14 @@ Why it exists: a small MLP cloned from Infotaxis's choices on CIG-RL's own 26-va
 84-92 % SR where the `short` SAC policies reach 39-59 %, so the state allows far more than SAC learns
 at that budget.  This arm measures how much of that gap SAC closes when it is shown the expert.
 
-What it does (``CuriositySAC`` with ``imitation_weight`` w > 0):
+What it does (``imitation_sac.ImitationSAC``, ``imitation_weight`` w > 0):
 
 * **Labels on the learner's own states** (DAgger-style, not a fixed demonstration set): at every
   env step of training the Infotaxis heading h* on the training env's current belief is computed
   (``expert_heading``, the suite's Infotaxis with its default 4 headings, moves out of the area
   excluded, ties broken by a seeded rng) and stored beside the transition in the replay buffer
-  (``CuriosityReplayBuffer.expert_headings``).  Cost: one Infotaxis decision per env step (0.6 ms,
-  ``benchmarks/test_bench_training.py``).
+  (``imitation_sac.ExpertReplayBuffer.expert_headings``).  Cost: one Infotaxis decision per env step
+  (0.6 ms, ``benchmarks/test_bench_training.py``).
 * **Expert warm-up**: the uniform-random actions of SAC's warm-up (``learning_starts`` env steps) are
   replaced by the Infotaxis action, as AID-RL replaces its exploration by Entrotaxis.
 * **Auxiliary loss** in the actor's update: ``w * mean|Q(s, pi(s))| * L_imit`` added to SAC's actor
@@ -20,9 +20,9 @@ What it does (``CuriositySAC`` with ``imitation_weight`` w > 0):
   small).  Scaling by the batch's mean |Q| (detached) makes w unit-free, as TD3+BC does: w = 1 weighs
   imitation like the critic's scale.  The cosine makes a = -1 and a = +1 (the same heading, pi) one
   target.  The term's gradient joins SAC's own actor gradient before the one Adam step, through a step
-  pre-hook of the actor's optimiser (``sac.CuriositySAC._imitation_pre_step``); its draw is its own
-  (SB3's ``SAC.train`` keeps its draw local), so a training now differs from one made when the update
-  was a copy of ``SAC.train`` sharing that draw (the committed imitation checkpoints).
+  pre-hook of the actor's optimiser (``imitation_sac.ImitationSAC._imitation_pre_step``); its draw is
+  its own (SB3's ``SAC.train`` keeps its draw local), so a training now differs from one made when the
+  update was a copy of ``SAC.train`` sharing that draw (the committed imitation checkpoints).
 
 Evaluation is unchanged: the trained actor alone, without Infotaxis.
 """

@@ -18,9 +18,9 @@ Curiosity off (``CuriosityConfig(enabled=False)``) leaves plain SAC.
 The update is SB3's ``SAC.train`` computed by fewer operations (``lean_sac.py``: the same losses on
 the same batch and random draws, fused Adam; ``lean_update = False`` restores SB3's own ``train``).
 The curiosity hook computes r_a and the curiosity update from one forward pass on the batch SAC
-draws, and the labelled imitation variant adds its term through a step pre-hook of the actor's
-optimiser (``_imitation_pre_step``).  The rollout action skips ``policy.predict``'s mode switches
-(``_sample_action``, the same draw bit for bit).
+draws.  The rollout action skips ``policy.predict``'s mode switches (``_sample_action``, the same draw
+bit for bit).  The labelled imitation arm and its DAgger control are subclasses of ``CuriositySAC``
+(``imitation_sac.py``).
 """
 
 from __future__ import annotations
@@ -35,56 +35,32 @@ from stable_baselines3.common.buffers import ReplayBuffer
 
 from .curiosity import CuriosityModule, CuriosityTrainer
 from .curiosity_config import CuriosityConfig
-from .imitation import expert_heading, heading_to_action, imitation_loss
 from .lean_sac import lean_sac_train, lean_update_applies, use_fused_adam
 
 
 class CuriosityReplayBuffer(ReplayBuffer):
     """SB3's replay buffer with two hooks set by ``CuriositySAC``: ``on_add(obs, next_obs, action,
     reward) -> reward`` before a transition is stored, and ``on_sample(samples) -> samples`` after a
-    minibatch is drawn.  Hooks are not pickled (``save_replay_buffer`` writes the data only).
-
-    For the imitation arm (``cig_rl/imitation.py``; one env only) it also keeps an expert heading per
-    stored transition: ``enable_expert_labels()`` allocates ``expert_headings`` (buffer_size,) float32,
-    NaN where none; ``add`` stores ``pending_expert_heading`` beside the transition; every ``sample``
-    remembers its rows in ``last_batch_inds`` (``expert_headings[last_batch_inds]`` are the batch's
-    labels).  Both are saved with the buffer's data."""
+    minibatch is drawn.  ``last_samples`` is the last minibatch drawn (the one SAC's update is on).
+    Hooks are not pickled (``save_replay_buffer`` writes the data only)."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self.on_add = None
         self.on_sample = None
-        self.expert_headings: np.ndarray | None = None
-        self.pending_expert_heading = float("nan")
-        self.last_batch_inds: np.ndarray | None = None
         self.last_samples = None
-
-    def enable_expert_labels(self) -> None:
-        """Allocate the expert-heading column (kept when it exists already, e.g. a loaded buffer)."""
-        if self.n_envs != 1:
-            raise ValueError(f"expert labels need one training env, not {self.n_envs}")
-        if getattr(self, "expert_headings", None) is None:
-            self.expert_headings = np.full(self.buffer_size, np.nan, dtype=np.float32)
-            self.pending_expert_heading = float("nan")
 
     def add(self, obs, next_obs, action, reward, done, infos) -> None:
         if self.on_add is not None:
             reward = self.on_add(obs, next_obs, action, reward)
-        if getattr(self, "expert_headings", None) is not None:
-            self.expert_headings[self.pos] = self.pending_expert_heading  # pos: the row super().add fills
-            self.pending_expert_heading = float("nan")
         super().add(obs, next_obs, action, reward, done, infos)
 
     def sample(self, batch_size: int, env=None):
         samples = super().sample(batch_size, env=env)
         if self.on_sample is not None:
             samples = self.on_sample(samples)
-        self.last_samples = samples  # the minibatch SAC's update is on (the imitation term reads it)
+        self.last_samples = samples
         return samples
-
-    def _get_samples(self, batch_inds, env=None):
-        self.last_batch_inds = batch_inds
-        return super()._get_samples(batch_inds, env=env)
 
     def __getstate__(self):
         state = self.__dict__.copy()
@@ -99,57 +75,39 @@ class CuriositySAC(SAC):
     Args:
         curiosity: the module's config (default: CIG-RL's, Table II).
         belief_dim: length of the belief part of an observation (the last 2 values are the position).
-        imitation_weight: w of the imitation arm (``cig_rl/imitation.py``); 0 (default) is plain CIG-RL.
         ent_coef_max: a cap on SAC's tuned entropy coefficient alpha (0, the default: none).  After
             every step of alpha's optimiser log alpha is clipped to log(ent_coef_max) (a projected
             gradient step), so alpha never exceeds it (``_cap_ent_coef``).
-        Every other argument goes to ``stable_baselines3.SAC``.  (The imitation arm's DAgger control
-        is ``BehaviourCloningSAC``, below.)
+        Every other argument goes to ``stable_baselines3.SAC``.
 
     Attributes:
         curiosity_stats: running sums since the last ``pop_curiosity_stats`` (r_a, L_fwd, L_inv, batches).
     """
 
-    #: The imitation arm's weight w (``cig_rl/imitation.py``); 0 = off (plain CIG-RL).  A class
-    #: attribute too, so a checkpoint saved before the arm existed loads with it off.
-    imitation_weight: float = 0.0
-    #: The cap on alpha (a class attribute for the same reason: off in a checkpoint saved before it
-    #: existed; set on the instance only when on).
-    ent_coef_max: float = 0.0
     #: Whether ``train`` takes the lean gradient step (``lean_sac.py``: SB3's losses by fewer operations)
     #: where it applies; set False on an instance for SB3's own ``SAC.train`` (the speed benchmark's
     #: reference).  A class attribute, so a saved model's data is what it was.
     lean_update: bool = True
-    #: True in ``BehaviourCloningSAC`` only (the DAgger control: its actor has no critic to follow).
-    behaviour_cloning: ClassVar[bool] = False
     #: Classes a file of this model names by module path; loading takes them from here (SB3's
     #: ``custom_objects``, ``SB3Planner.checkpoint_objects``), so a checkpoint outlives a module move.
     checkpoint_classes: ClassVar[dict] = {"replay_buffer_class": CuriosityReplayBuffer}
+    #: The cap on alpha: a class attribute, set on the instance only when on, so a model without a cap
+    #: saves no ``ent_coef_max``.
+    ent_coef_max: float = 0.0
 
     def __init__(self, policy="MlpPolicy", env=None, *, curiosity: CuriosityConfig | None = None,
-                 belief_dim: int | None = None, imitation_weight: float = 0.0, ent_coef_max: float = 0.0,
-                 **kwargs):
-        self.curiosity_cfg = curiosity or CuriosityConfig()
-        self.belief_dim = belief_dim
-        if not (math.isfinite(imitation_weight) and imitation_weight >= 0):
-            raise ValueError(f"imitation_weight={imitation_weight!r} must be a finite number >= 0")
+                 belief_dim: int | None = None, ent_coef_max: float = 0.0, **kwargs):
         if not (math.isfinite(ent_coef_max) and ent_coef_max >= 0):
             raise ValueError(f"ent_coef_max={ent_coef_max!r} must be a finite number >= 0 (0: no cap)")
-        # Each set only when on: a default model's saved data is what it was.
-        if imitation_weight > 0:
-            self.imitation_weight = float(imitation_weight)
         if ent_coef_max > 0:
             self.ent_coef_max = float(ent_coef_max)
-        self._expert = None
+        self.curiosity_cfg = curiosity or CuriosityConfig()
+        self.belief_dim = belief_dim
         kwargs.setdefault("replay_buffer_class", CuriosityReplayBuffer)
         super().__init__(policy, env, **kwargs)
 
     # ---- construction / persistence -------------------------------------------------------------
     def _setup_model(self) -> None:
-        # Checked here, not in __init__: SB3's ``load`` builds the object with the default arguments and
-        # restores the saved attributes (imitation_weight among them) before it calls this.
-        if self.behaviour_cloning and not self.imitation_weight > 0:
-            raise ValueError("behaviour cloning needs the Infotaxis labels: set imitation_weight > 0")
         super()._setup_model()
         if self.belief_dim is None:
             self.belief_dim = int(self.observation_space.shape[0]) - 2
@@ -158,12 +116,11 @@ class CuriositySAC(SAC):
         self._curiosity_trainer = CuriosityTrainer(self.curiosity, self.curiosity_cfg)
         self.curiosity_optimizer = self._curiosity_trainer.optimizer
         self.curiosity_stats = {"r_a": 0.0, "fwd": 0.0, "inv": 0.0, "batches": 0}
-        self._imitation_hook = self.actor.optimizer.register_step_pre_hook(self._imitation_pre_step)
+        self.attach_curiosity()
         self._ent_coef_cap_hook = None
         if getattr(self, "ent_coef_optimizer", None) is not None:  # alpha is tuned ("auto")
             self._ent_coef_cap_hook = self.ent_coef_optimizer.register_step_post_hook(self._cap_ent_coef)
             self._cap_ent_coef(None, (), {})  # an initial alpha above the cap starts at the cap
-        self.attach_curiosity()
 
     def attach_curiosity(self) -> None:
         """(Re)connect the buffer hooks; call after replacing ``replay_buffer`` (e.g. after loading one)."""
@@ -171,8 +128,6 @@ class CuriositySAC(SAC):
         if buf is None or not isinstance(buf, CuriosityReplayBuffer):
             return
         buf.on_add = buf.on_sample = None
-        if self.imitation_weight > 0:
-            buf.enable_expert_labels()
         if self.curiosity_cfg.enabled:
             buf.on_sample = self._on_sample
             if not self.curiosity_cfg.decoupled:
@@ -187,15 +142,14 @@ class CuriositySAC(SAC):
         return [*state_dicts, "curiosity", "curiosity_optimizer"], variables
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_curiosity_trainer", "_imitation_hook", "_ent_coef_cap_hook",
-                "_lean_cache", "_expert"]
+        return [*super()._excluded_save_params(), "_curiosity_trainer", "_lean_cache", "_ent_coef_cap_hook"]
 
     def _cap_ent_coef(self, optimizer, args, kwargs) -> None:
         """``ent_coef_optimizer``'s step post-hook: log alpha clipped to log(``ent_coef_max``) when a cap
         is set, so the alpha of every later loss is at most the cap.  Why a cap: with the imitation
-        term on, the actor's entropy stays below SAC's target, so the tuning raises alpha without
-        bound (2e4-5e4 after 50k steps, 6e7-9.6e7 after 150k in the uncapped runs), the entropy bonus
-        swamps the per-step rewards in Q, and the term's weight (w mean|Q|) grows with it."""
+        term on (``imitation_sac``), the actor's entropy stays below SAC's target, so the tuning raises
+        alpha without bound (2e4-5e4 after 50k steps, 6e7-9.6e7 after 150k in the uncapped runs), the
+        entropy bonus swamps the per-step rewards in Q, and the term's weight (w mean|Q|) grows with it."""
         if self.ent_coef_max > 0:
             with th.no_grad():
                 self.log_ent_coef.clamp_(max=math.log(self.ent_coef_max))
@@ -203,9 +157,9 @@ class CuriositySAC(SAC):
     def q_range(self) -> tuple[float, float]:
         """(min, max) over the last minibatch SAC trained on of min_k Q_k(s, a) (the twin critics' lower
         value of the stored actions): the training log's ``q_min``, ``q_max``; NaN before the first
-        update (or in the DAgger control, whose critic is never trained)."""
+        update."""
         samples = getattr(self.replay_buffer, "last_samples", None) if self.replay_buffer is not None else None
-        if samples is None or self.behaviour_cloning:
+        if samples is None:
             return float("nan"), float("nan")
         with th.no_grad():
             q = th.min(th.cat(self.critic(samples.observations, samples.actions), dim=1), dim=1).values
@@ -216,31 +170,11 @@ class CuriositySAC(SAC):
         """SAC's gradient steps: the lean step (``lean_sac.py``; the curiosity optimiser fused too) when
         ``lean_update`` is on and the policy is one it covers (``_lean_paths``), else
         SB3's ``SAC.train``.  Both draw the minibatch through the buffer's hook and step the actor's
-        optimiser with its hooks, so curiosity and the imitation term enter either the same way."""
+        optimiser with its hooks, so curiosity (and a subclass's optimiser hook) enter either the same way."""
         if not (self.lean_update and self._lean_paths()[1]):
             return super().train(gradient_steps, batch_size)
         use_fused_adam([self.curiosity_optimizer])
         return lean_sac_train(self, gradient_steps, batch_size)
-
-    # ---- the imitation arm's term in the actor's update ----------------------------------------
-    def _imitation_pre_step(self, optimizer, args, kwargs) -> None:
-        """``actor.optimizer``'s step pre-hook (torch's ``register_step_pre_hook``): with the imitation
-        arm on, adds the gradient of ``w * mean|Q(s, pi(s))| * L_imit`` (``imitation.py``; Q's scale
-        detached) on the minibatch SAC's ``train`` just drew, to the actor's gradients of SAC's own
-        loss, before the one Adam step takes both.  SB3's ``SAC.train`` runs unchanged: this is the one
-        place the arm enters the update.  a is a fresh reparameterised draw of the actor on s_t (SB3
-        keeps its own draw local to ``train``).  Off (w = 0, the default) it does nothing."""
-        if self.imitation_weight <= 0 or self.behaviour_cloning:  # the DAgger control's loss is its own
-            return
-        buf = self.replay_buffer
-        obs = buf.last_samples.observations
-        labels = th.as_tensor(buf.expert_headings[buf.last_batch_inds], device=self.device)
-        actions_pi, _ = self.actor.action_log_prob(obs)
-        l_imit = imitation_loss(actions_pi, labels)
-        with th.no_grad():
-            q_scale = th.min(th.cat(self.critic(obs, actions_pi), dim=1), dim=1).values.abs().mean()
-        (self.imitation_weight * q_scale * l_imit).backward(inputs=list(self.actor.parameters()))
-        self.logger.record("train/imitation_loss", float(l_imit.detach()))
 
     # ---- acting during training ----------------------------------------------------------------
     def _lean_paths(self) -> tuple[bool, bool]:
@@ -271,14 +205,8 @@ class CuriositySAC(SAC):
         re-checks the observation.  For a policy without mode-dependent layers the actor's output is
         the same in either mode, so the sampled action is the same, bit for bit, with the same random
         draw (tested).  Anything else (random warm-up steps, action noise, other policies) goes
-        through SB3's own code.  With the imitation arm on, every call
-        first labels the state with Infotaxis's heading, and a warm-up step takes that heading."""
+        through SB3's own code."""
         use_policy = not (self.num_timesteps < learning_starts and not (self.use_sde and self.use_sde_at_warmup))
-        if self.imitation_weight > 0:
-            heading = self._label_expert_heading()
-            if not use_policy:  # expert warm-up: the Infotaxis action instead of a uniform one
-                action = np.array([[heading_to_action(heading)]], dtype=np.float32)
-                return action, action
         if not (use_policy and action_noise is None and isinstance(self._last_obs, np.ndarray)
                 and self._lean_rollout):
             return super()._sample_action(learning_starts, action_noise, n_envs)
@@ -288,20 +216,6 @@ class CuriositySAC(SAC):
         unscaled = self.policy.unscale_action(actions.cpu().numpy().reshape((-1, *self.action_space.shape)))
         buffer_action = self.policy.scale_action(unscaled)
         return self.policy.unscale_action(buffer_action), buffer_action
-
-    def _label_expert_heading(self) -> float:
-        """The Infotaxis heading on the training env's current state (the state of ``_last_obs``), set
-        as the buffer's pending label of the transition about to be stored (``cig_rl/imitation.py``).
-        One training env only: the buffer's ``enable_expert_labels`` refuses more when the model is set up."""
-        if getattr(self, "_expert", None) is None:  # built lazily: a loaded model has none yet
-            from ...registry import make_planner  # another planner: through the registry, never imported
-
-            seq = np.random.SeedSequence(self.seed or 0, spawn_key=(0x1417,))
-            self._expert = (make_planner("infotaxis"), np.random.default_rng(seq))
-        expert, rng = self._expert
-        heading = expert_heading(self.env.get_attr("unwrapped")[0], expert, rng)
-        self.replay_buffer.pending_expert_heading = heading
-        return heading
 
     # ---- the two hooks --------------------------------------------------------------------------
     def _on_sample(self, samples):
@@ -337,39 +251,3 @@ class CuriositySAC(SAC):
         self.curiosity_stats = {"r_a": 0.0, "fwd": 0.0, "inv": 0.0, "batches": 0}
         return out
 
-
-class BehaviourCloningSAC(CuriositySAC):
-    """The imitation arm's DAgger control (``cig_rl/imitation.py``; variant ``dagger``): the same
-    rollout as ``CuriositySAC`` with ``imitation_weight`` > 0 (the Infotaxis label of every state the
-    learner visits, the expert warm-up, the actor's own stochastic actions after it), but the update
-    is behaviour cloning of those labels alone: no critic, no entropy tuning, no curiosity.  Its actor
-    is what a supervised clone of Infotaxis learns from the same data, beside which the arm's SAC
-    update is judged.  The critics exist (SB3 builds them) but are never trained."""
-
-    behaviour_cloning: ClassVar[bool] = True
-
-    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        """The DAgger control: ``gradient_steps`` Adam steps of the actor on ``imitation_loss`` of its
-        reparameterised draw on minibatches of the learner's own states, against the Infotaxis labels
-        stored with them (``imitation.py``).  No critic, entropy or curiosity update: the buffer is
-        sampled without its hooks, and the actor's imitation pre-hook stays off in this mode."""
-        buf = self.replay_buffer
-        self.policy.set_training_mode(True)
-        self._update_learning_rate([self.actor.optimizer])
-        hook, buf.on_sample = buf.on_sample, None  # curiosity is not trained here
-        try:
-            losses = []
-            for _ in range(gradient_steps):
-                data = buf.sample(batch_size, env=self._vec_normalize_env)
-                labels = th.as_tensor(buf.expert_headings[buf.last_batch_inds], device=self.device)
-                actions_pi, _ = self.actor.action_log_prob(data.observations)
-                loss = imitation_loss(actions_pi, labels)
-                self.actor.optimizer.zero_grad()
-                loss.backward()
-                self.actor.optimizer.step()
-                losses.append(float(loss.detach()))
-        finally:
-            buf.on_sample = hook
-        self._n_updates += gradient_steps
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/imitation_loss", float(np.mean(losses)))
