@@ -3,13 +3,32 @@
 A value is a TOML value (number, true/false, "string", [array]); ``True``/``False``/``None``/``null`` in
 any case are accepted too, and a bare word (letters, digits, ``_.-/:``, not starting with a digit) is a
 string.  The parsed value keeps its type (``2`` is an int, ``2.5`` a float, ``"0.4"`` a string): the
-consumer (``EnvSpec``, a planner's config dataclass via ``registry.make_planner``) checks that it fits.
+consumer (``EnvSpec``, a planner's config dataclass via ``registry.make_planner``, a learned planner's
+nested config via ``agents/common/configs.py``) checks that it fits, with the one set of type tests
+below (``is_bool``, ``is_int``, ``is_real``).
 """
 
 from __future__ import annotations
 
+import numbers
 import re
 import tomllib
+
+
+def is_bool(v) -> bool:
+    """True or false: a Python bool or a numpy bool (never an int)."""
+    return isinstance(v, bool) or type(v).__name__ == "bool_"
+
+
+def is_int(v) -> bool:
+    """A whole number (Python or numpy integer), not a bool."""
+    return isinstance(v, numbers.Integral) and not is_bool(v)
+
+
+def is_real(v) -> bool:
+    """A real number (int or float, Python or numpy; NaN and inf included), not a bool."""
+    return isinstance(v, numbers.Real) and not is_bool(v)
+
 
 _BARE_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-/:]*")
 _WORDS = {"true": True, "false": False, "none": None, "null": None}

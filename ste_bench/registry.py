@@ -26,6 +26,7 @@ import re
 import types
 import typing
 
+from .config_values import is_bool, is_int, is_real
 from .errors import UserCodeError
 from .names import check_name
 from .planner import MissingNameError, Planner
@@ -216,10 +217,6 @@ def _dataclass_fields(config_class: type) -> dict[str, tuple[object, object]] | 
             for f in dataclasses.fields(config_class)}
 
 
-def _is_bool(v) -> bool:
-    return isinstance(v, bool) or type(v).__name__ == "bool_"
-
-
 def _mismatch(annotation, value, default) -> str | None:
     """Why ``value`` does not fit ``annotation`` ("must be an integer"), or None when it fits / is unchecked."""
     origin = typing.get_origin(annotation)
@@ -230,12 +227,12 @@ def _mismatch(annotation, value, default) -> str | None:
         reasons = [_mismatch(a, value, default) for a in options if a is not type(None)]
         return None if any(r is None for r in reasons) else " or ".join(reasons)
     if annotation is bool:
-        return None if _is_bool(value) else "must be true or false"
+        return None if is_bool(value) else "must be true or false"
     if annotation is int:
-        ok = isinstance(value, numbers.Integral) and not _is_bool(value)
+        ok = is_int(value)
         return None if ok else "must be an integer (a whole number without a decimal point)"
     if annotation is float:
-        if not isinstance(value, numbers.Real) or _is_bool(value):
+        if not is_real(value):
             return "must be a finite number"
         default_finite = not isinstance(default, numbers.Real) or math.isfinite(default)
         return "must be a finite number" if default_finite and not math.isfinite(value) else None

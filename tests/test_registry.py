@@ -284,3 +284,17 @@ def test_builtin_n_headings_must_be_an_integer(value):
 def test_a_value_the_planner_itself_refuses_is_a_config_error_with_its_reason():
     with pytest.raises(PlannerConfigError, match="rejected its config .*ValueError: n_headings must be >= 0"):
         make_planner("random_heading", n_headings=-1)
+
+
+def test_one_set_of_value_type_tests_serves_the_registry_the_configs_and_the_envs():
+    import numpy as np
+
+    from ste_bench import config_values, envs, registry
+    from ste_bench.agents.common import configs
+
+    for module in (envs, registry, configs):
+        assert module.is_int is config_values.is_int and module.is_real is config_values.is_real
+    assert config_values.is_bool(True) and config_values.is_bool(np.bool_(False)) and not config_values.is_bool(1)
+    assert config_values.is_int(3) and config_values.is_int(np.int64(3)) and not config_values.is_int(True)
+    assert config_values.is_real(2.5) and config_values.is_real(np.float32(1)) and not config_values.is_real(False)
+    assert not config_values.is_int(2.0) and not config_values.is_real("1")

@@ -40,12 +40,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import numbers
 import tomllib
 from dataclasses import asdict, dataclass, fields
 from importlib import resources
 from pathlib import Path
 
+from ..config_values import is_int, is_real
 from ..names import check_name
 
 CONVERGENCE_METRICS = ("position_std_m", "normalised_std")
@@ -86,18 +86,6 @@ def describe_value(value) -> str:
     return repr(value)
 
 
-def _is_bool(v) -> bool:
-    return isinstance(v, bool) or type(v).__name__ == "bool_"  # numpy.bool_ too
-
-
-def _is_int(v) -> bool:
-    return isinstance(v, numbers.Integral) and not _is_bool(v)
-
-
-def _is_real(v) -> bool:
-    return isinstance(v, numbers.Real) and not _is_bool(v)
-
-
 #: Integer fields and their minimum.
 _INTS = {"version": 1, "max_steps": 1, "n_particles": 2}
 #: Scalar float fields: (strictly positive?, unit for the message).
@@ -113,7 +101,7 @@ def _check_range(env: str, field: str, v) -> tuple[float, float]:
     rule, strict = _RANGES[field]
     order = "low < high" if strict else "low <= high"
     expected = f"must be a [low, high] pair of finite numbers with {order}" + (f" and low {rule}" if rule else "")
-    if not (isinstance(v, (list, tuple)) and len(v) == 2 and all(_is_real(x) for x in v)):
+    if not (isinstance(v, (list, tuple)) and len(v) == 2 and all(is_real(x) for x in v)):
         raise EnvSpecError(env, field, v, expected)
     lo, hi = float(v[0]), float(v[1])
     if not (math.isfinite(lo) and math.isfinite(hi)) or (hi <= lo if strict else hi < lo):
@@ -174,13 +162,13 @@ class EnvSpec:
 
         for field, low in _INTS.items():
             v = getattr(self, field)
-            if not _is_int(v) or v < low:
+            if not is_int(v) or v < low:
                 raise EnvSpecError(w, field, v, f"must be an integer >= {low} (a whole number without a "
                                                 "decimal point)")
             put(field, int(v))
         for field, (positive, unit) in _FLOATS.items():
             v = getattr(self, field)
-            ok = _is_real(v) and math.isfinite(v) and (v > 0 if positive else v >= 0)
+            ok = is_real(v) and math.isfinite(v) and (v > 0 if positive else v >= 0)
             if not ok:
                 raise EnvSpecError(w, field, v, f"must be a finite number {'>' if positive else '>='} 0{unit}")
             put(field, float(v))
@@ -197,7 +185,7 @@ class EnvSpec:
                 continue
             expected = (f"must be None (uniform over the area) or an (x, y) pair of finite numbers inside "
                         f"the area x {list(self.x_range)}, y {list(self.y_range)}")
-            if not (isinstance(pos, (list, tuple)) and len(pos) == 2 and all(_is_real(x) for x in pos)):
+            if not (isinstance(pos, (list, tuple)) and len(pos) == 2 and all(is_real(x) for x in pos)):
                 raise EnvSpecError(w, field, pos, expected)
             xy = (float(pos[0]), float(pos[1]))
             if not (math.isfinite(xy[0]) and math.isfinite(xy[1]) and self.contains(*xy)):
@@ -225,7 +213,7 @@ class EnvSpec:
         }
         for field, (lo, lo_ok, hi, hi_ok, what) in rules.items():
             v = getattr(self, field)
-            ok = _is_real(v) and math.isfinite(v) and (v >= lo if lo_ok else v > lo) and (v <= hi if hi_ok else v < hi)
+            ok = is_real(v) and math.isfinite(v) and (v >= lo if lo_ok else v > lo) and (v <= hi if hi_ok else v < hi)
             if not ok:
                 bounds = f"{'[' if lo_ok else '('}{lo:g}, {hi:g}{']' if hi_ok else ')'}"
                 extra = " (with mismatch_draw = uniform the error is drawn from [-|e|, +|e|])" if uniform else ""

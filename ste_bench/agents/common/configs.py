@@ -28,6 +28,8 @@ import math
 import typing
 from typing import Any
 
+from ...config_values import is_bool, is_int, is_real
+
 
 def apply_overrides(cfg: Any, overrides: dict, prefix: str = "") -> Any:
     """``cfg`` with the nested ``overrides`` applied: ``{"curiosity": {"eta": 2.5}}`` replaces one field
@@ -163,12 +165,11 @@ def _check_field(tp, value, where: str) -> None:
 
 def _check_scalar(tp, value, where: str) -> None:
     if tp is bool:
-        ok, what = isinstance(value, bool), "true or false"
+        ok, what = is_bool(value), "true or false"
     elif tp is int:
-        ok, what = isinstance(value, int) and not isinstance(value, bool), "an integer"
+        ok, what = is_int(value), "an integer"
     elif tp is float:
-        ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-        what = "a finite number"
+        ok, what = is_real(value) and math.isfinite(value), "a finite number"
     elif tp is str:
         ok, what = isinstance(value, str), "a string"
     else:
