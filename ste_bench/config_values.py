@@ -17,7 +17,7 @@ import tomllib
 
 def is_bool(v) -> bool:
     """True or false: a Python bool or a numpy bool (never an int)."""
-    return isinstance(v, bool) or type(v).__name__ == "bool_"
+    return isinstance(v, bool) or (type(v).__module__ == "numpy" and type(v).__name__ in ("bool", "bool_"))
 
 
 def is_int(v) -> bool:
