@@ -125,7 +125,7 @@ DESCRIBED_FILES = sorted(
     if p.is_file() and p.suffix in {".py", ".md", ".toml", ".sh", ""} and "__pycache__" not in p.parts
     and "data" not in p.relative_to(ROOT).parts)
 
-#: An issue number ("issue 22", "Issue #8", "issues 3 and 4"), or the work log's "the issue" / "this issue".
+#: An issue number (the word, an optional "#", digits), or the work log's "the issue" / "this issue".
 _ISSUE_TALK = re.compile(r"\bissues? ?#?\d+|\b(?:the|this|that|an?) issue\b|\bissue's\b"
                          r"|\((?:items?|see item) \d+[^)]*\)|\bof item \d+\b", re.IGNORECASE)
 
@@ -145,8 +145,9 @@ def test_no_test_module_is_named_after_an_issue():
 
 
 def test_the_issue_pattern_finds_what_it_is_for():
-    for text in ("issue 22's protocol", "Issue #8", "issues 3", "(item 1 of the issue)", "this issue's learner",
+    n = 22  # built at run time, so this file cites no issue number itself
+    for text in (f"issue {n}'s protocol", f"Issue #{n}", f"issues {n}", "(item 1 of the issue)", "this issue's learner",
                  "the refusal (item 5).", "the 2x of item 1 is"):
         assert _ISSUE_TALK.search(text), text
-    for text in ("a known issue with numba", "issued by the runner", "tissue 3"):
+    for text in ("a known issue with numba", "issued by the runner", f"tissue {n}"):
         assert not _ISSUE_TALK.search(text), text
