@@ -77,3 +77,14 @@ def test_a_run_killed_from_outside_is_stamped_by_its_watcher_and_named_in_one_li
         assert time.monotonic() < deadline
         time.sleep(0.1)
     assert json.loads((d / records.MANIFEST_NAME).read_text())["runs"][1]["n_new"] == 2
+
+
+def test_a_failed_runs_watcher_waits_for_the_normal_exit_then_leaves_the_folder_untouched(tmp_path):
+    d = _folder(tmp_path)
+    before = (d / records.MANIFEST_NAME).read_bytes()
+    watcher = orphan_watch.watch(d, 1, "2026-01-02T00:00:00+00:00")
+    orphan_watch.release(watcher, at_exit=True)
+    assert watcher.poll() is None and watcher in orphan_watch._AT_EXIT  # still watching until the exit
+    orphan_watch._release_at_exit()
+    assert watcher.returncode == 0 and not orphan_watch._AT_EXIT
+    assert (d / records.MANIFEST_NAME).read_bytes() == before

@@ -111,7 +111,7 @@ def evaluate(planner_spec: str, planner_config: dict, env: EnvSpec, scenarios: l
         return EvaluateResult(folder.directory, 0, len(scenarios), tuple(ids))
     owned = isinstance(backend, str)
     backend = make_backend(backend, workers) if owned else backend
-    watcher = None
+    watcher, finished = None, False
     try:
         record = _run_record(planner_spec, planner_config, len(scenarios), workers, backend)
         backend.start()  # Ray: join or start it now, so a cluster that cannot be reached changes nothing on disk
@@ -121,14 +121,15 @@ def evaluate(planner_spec: str, planner_config: dict, env: EnvSpec, scenarios: l
             _run_todo(planner, planner_spec, planner_config, env, todo, workers, folder.directory, variant,
                       progress, backend, run)
             run.status = "complete"
+        finished = True
         return EvaluateResult(folder.directory, run.n_written, len(scenarios) - len(todo), tuple(ids))
     finally:
         try:
             if owned:
                 backend.close()  # Ray can still end this process here (its raylet lost)
         finally:
-            if watcher is not None:
-                orphan_watch.release(watcher)
+            if watcher is not None:  # a failed run's error line comes later: released at the normal exit
+                orphan_watch.release(watcher, at_exit=not finished)
 
 
 def _run_record(planner_spec: str, planner_config: dict, n: int, workers: int, backend) -> dict:

@@ -2,9 +2,9 @@
 
 Why: a run on Ray can be ended by Ray itself (the driver's raylet lost: Ray exits the process at once, no
 ``finally`` runs), which would leave the run record "running" and only Ray's own lines on the console.
-``watch(directory, ...)`` starts this file as a separate small process (standard library only, no
-ste-bench import, so it starts in milliseconds and cannot fail on what failed the run) that waits on a
-pipe from the run.  The run says "done" on its way out, whatever its status; when the pipe closes
+``watch(directory, ...)`` starts this file as a separate small process (the standard library and
+``provenance`` only, none of the runner, so it starts in a fraction of a second) that waits on a pipe
+from the run.  The run says "done" on its way out, whatever its status; when the pipe closes
 without it, the run's process is gone, so the watcher takes the folder's lock (released by the kernel
 with the dead process), stamps the run record "failed" with the rows it kept and a note, and prints
 
@@ -17,21 +17,25 @@ DIR first and says ``ready`` on stdout.
 
 from __future__ import annotations
 
-import errno
+import atexit
 import fcntl
 import json
 import os
 import subprocess
 import sys
 import time
-from datetime import UTC, datetime
 from pathlib import Path
+
+if __name__ == "__main__":  # run as a file: the package of this checkout, not another install
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+from ste_bench import provenance  # noqa: E402  (stdlib only, and the lazy package facade)
 
 #: The message the run sends on its way out: nothing to do.
 DONE = b"done\n"
 #: How long the watcher waits for the folder's lock once the run's process is gone (s).
 LOCK_WAIT_S = 10.0
-# The names records.py gives these files (kept literal: this file imports nothing of ste-bench).
+# The names records.py gives these files (kept literal: importing the runner takes half a second).
 MANIFEST_NAME, CSV_NAME, LOCK_NAME = "manifest.json", "episodes.csv", ".ste-bench.lock"
 
 
@@ -46,8 +50,19 @@ def watch(directory: Path, run_index: int, started: str) -> subprocess.Popen:
     return watcher
 
 
-def release(watcher: subprocess.Popen) -> None:
-    """The run ends by itself: the watcher exits without touching anything."""
+#: Watchers of failed runs, released at the interpreter's normal exit (``release(..., at_exit=True)``).
+_AT_EXIT: list[subprocess.Popen] = []
+
+
+def release(watcher: subprocess.Popen, at_exit: bool = False) -> None:
+    """The run ends by itself: the watcher exits without touching anything.  ``at_exit``: not before the
+    interpreter's normal exit (a failed run: its error line is printed after the run returns, and Ray can
+    still end the process before that; then the watcher says it)."""
+    if at_exit:
+        if not _AT_EXIT:
+            atexit.register(_release_at_exit)
+        _AT_EXIT.append(watcher)
+        return
     try:
         watcher.stdin.write(DONE)
         watcher.stdin.close()
@@ -57,6 +72,11 @@ def release(watcher: subprocess.Popen) -> None:
         watcher.wait(timeout=5)
     except subprocess.TimeoutExpired:
         watcher.kill()
+
+
+def _release_at_exit() -> None:
+    while _AT_EXIT:
+        release(_AT_EXIT.pop())
 
 
 def _rows(directory: Path) -> int:
@@ -81,24 +101,6 @@ def _lock(directory: Path):
             time.sleep(0.1)
 
 
-def _write_manifest(path: Path, manifest: dict) -> None:
-    """Atomically, giving up the run's space reserve (``provenance.reserve_space``) on a full disk."""
-    text = json.dumps(manifest, indent=2, sort_keys=False, default=str) + "\n"
-    tmp = path.with_name(path.name + ".tmp")
-    reserve = path.with_name(f".{path.name}.reserve")
-    for attempt in (0, 1):
-        try:
-            tmp.write_text(text)
-            os.replace(tmp, path)
-            break
-        except OSError as err:
-            tmp.unlink(missing_ok=True)
-            if attempt or err.errno not in (errno.ENOSPC, errno.EDQUOT) or not reserve.exists():
-                raise
-            reserve.unlink()
-    reserve.unlink(missing_ok=True)
-
-
 def stamp_orphan(directory: Path, run_index: int, started: str, rows_before: int) -> str | None:
     """After the run's process is gone without saying "done": stamp its record "failed" if it is still
     "running", and return the console line; None when there is nothing to say (the run completed, the
@@ -117,10 +119,11 @@ def stamp_orphan(directory: Path, run_index: int, started: str, rows_before: int
         run = runs[run_index]
         if run.get("status") == "running":
             kept = max(_rows(directory) - rows_before, 0)
-            run.update(finished=datetime.now(UTC).isoformat(timespec="seconds"), status="failed", n_new=kept,
+            run.update(finished=provenance.now_iso(), status="failed", n_new=kept,
                        note="the process ended without finishing (ended from outside, e.g. Ray lost its node); "
                             "stamped by its watcher")
-            _write_manifest(path, manifest)
+            provenance.write_json_atomic(path, manifest)  # gives up the run's reserve on a full disk
+            provenance.release_space(path)
             return (f"ste-bench: error: the run ended without finishing (its process was ended from outside, e.g. "
                     f"Ray lost its node): {kept} rows kept in {directory}; rerun the same command to resume")
         if run.get("status") in ("failed", "interrupted"):  # stamped, but the process ended before it said why
