@@ -156,17 +156,39 @@ def _episode_types() -> tuple[type, ...]:
 class Planner(abc.ABC):
     """Base class of every planner.  Implement ``act`` and set ``name``; override ``reset`` when state is kept.
 
-    ``config()`` records the planner's hyperparameters in every run manifest: keep them in one
-    dataclass instance attribute (any attribute name; ``self.cfg`` by convention).
+    A planner with hyperparameters declares them: ``config_class`` (a dataclass) and ``config_attr``
+    (the attribute ``__init__`` stores the instance in, ``"cfg"`` by default).  ``config()`` records
+    that instance in every run manifest; ``--config KEY=VALUE`` is checked against its fields
+    (``registry.config_fields``)::
+
+        @dataclass(frozen=True)
+        class GoStraightConfig:
+            heading: float = 0.0
+
+        class GoStraight(Planner):
+            name = "go_straight"
+            config_class = GoStraightConfig
+            def __init__(self, **config):
+                self.cfg = GoStraightConfig(**config)
+            def act(self, obs):
+                return self.cfg.heading
     """
 
     #: Registry key and results folder name; every concrete planner must set it (there is no default).
     name: ClassVar[str] = _RequiredName()  # type: ignore[assignment]
     #: Whether the planner must be trained before evaluation (see ``LearnedPlanner``).
     needs_training: ClassVar[bool] = False
-    #: The attribute that holds the config dataclass, for ``config()``.  Needed only when the planner
-    #: holds more than one dataclass instance; ``None``: the one there is.
-    config_attr: ClassVar[str | None] = None
+    #: The dataclass of the planner's hyperparameters; ``None``: it has none (``config()`` is ``{}``).
+    config_class: ClassVar[type | None] = None
+    #: The instance attribute that holds the ``config_class`` instance.
+    config_attr: ClassVar[str] = "cfg"
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        declared = cls.__dict__.get("config_class")
+        if declared is not None and not (isinstance(declared, type) and dataclasses.is_dataclass(declared)):
+            raise TypeError(f"planner {cls.__module__}:{cls.__qualname__} sets config_class = {declared!r}, which is "
+                            "not a dataclass; declare the dataclass of its hyperparameters (or None)")
 
     def reset(self, task: Task, rng: np.random.Generator) -> None:
         """Called once at the start of each episode, before the first ``act``."""
@@ -185,44 +207,33 @@ class Planner(abc.ABC):
     def config(self) -> dict:
         """The planner's resolved hyperparameters, written into every run manifest.
 
-        ``dataclasses.asdict`` of the config dataclass (``config_object``), or ``{}`` when it has none.
+        ``dataclasses.asdict`` of the declared config (``config_object``), or ``{}`` when it has none.
         """
         cfg = self.config_object()
         return dataclasses.asdict(cfg) if cfg is not None else {}
 
     def config_object(self):
-        """The dataclass instance that holds the planner's config, or None when it holds none.
-
-        Found, in order: the attribute the class names in ``config_attr``; else the one dataclass
-        instance among the planner's attributes (an instance of ``config_class`` when the class declares
-        one; what the runner hands the planner, such as the ``Task`` kept by ``reset``, is skipped).
+        """The planner's ``config_class`` instance (``self.<config_attr>``), or None when it declares none.
 
         Raises:
-            TypeError: ``config_attr`` names an attribute that is not a dataclass instance, or the
-                planner holds several dataclass instances and no ``config_attr`` says which is the config.
+            TypeError: the attribute does not hold an instance of the declared ``config_class``, or a
+                planner that declares no ``config_class`` keeps a dataclass instance in ``config_attr``
+                (its config would be missing from the manifests).
         """
         cls = type(self)
         where = f"{cls.__module__}:{cls.__qualname__}"
-        attr = cls.config_attr
-        if attr is not None:
-            value = getattr(self, attr, None)
-            if not _is_dataclass_instance(value):
-                raise TypeError(f"planner {where} sets config_attr = {attr!r} but self.{attr} is "
-                                f"{type(value).__name__}, not a dataclass instance; point config_attr at the "
-                                "attribute that holds the config dataclass")
-            return value
-        found = {k: v for k, v in getattr(self, "__dict__", {}).items()
-                 if _is_dataclass_instance(v) and not isinstance(v, _episode_types())}
-        config_class = getattr(cls, "config_class", None)
-        if isinstance(config_class, type) and dataclasses.is_dataclass(config_class):
-            typed = {k: v for k, v in found.items() if isinstance(v, config_class)}
-            found = typed or found
-        if len(found) > 1:
-            names = ", ".join(f"self.{k}" for k in found)
-            raise TypeError(f"planner {where} holds {len(found)} dataclass instances ({names}); set the class "
-                            "attribute config_attr to the one that is its config (e.g. config_attr = "
-                            f"{next(iter(found))!r})")
-        return next(iter(found.values()), None)
+        value = self.__dict__.get(cls.config_attr)
+        if cls.config_class is None:
+            if _is_dataclass_instance(value) and not isinstance(value, _episode_types()):
+                raise TypeError(f"planner {where} keeps a {type(value).__name__} in self.{cls.config_attr} but "
+                                f"declares no config_class; set config_class = {type(value).__name__} so its "
+                                "config is recorded and --config is checked")
+            return None
+        if not isinstance(value, cls.config_class):
+            raise TypeError(f"planner {where} declares config_class = {cls.config_class.__name__} but "
+                            f"self.{cls.config_attr} is {type(value).__name__}; store the config instance there "
+                            "in __init__ (or point config_attr at the attribute that holds it)")
+        return value
 
 
 def _is_dataclass_instance(value) -> bool:

@@ -184,12 +184,11 @@ def planner_class(name_or_path: str) -> type:
 def config_fields(cls: type) -> dict[str, tuple[object, object]] | None:
     """The planner's config fields, ``{name: (annotation, default)}``, or None when unknown.
 
-    Found, in order: a dataclass ``cls.config_class``; the named keyword parameters of ``__init__``
-    (unless it takes only ``**config``); a dataclass ``<ClassName>Config`` in the class's module (the
-    convention of the built-in planners, whose ``__init__(**config)`` builds one).
+    The declared ``cls.config_class``'s fields; for a planner that declares none, the named keyword
+    parameters of ``__init__`` (unless it takes only ``**config``).
     """
-    config_class = getattr(cls, "config_class", None)
-    if isinstance(config_class, type) and dataclasses.is_dataclass(config_class):
+    config_class = cls.config_class if isinstance(cls, type) and issubclass(cls, Planner) else None
+    if config_class is not None:
         return _dataclass_fields(config_class)
     if cls.__init__ is not object.__init__:
         try:
@@ -202,9 +201,6 @@ def config_fields(cls: type) -> dict[str, tuple[object, object]] | None:
                  if name != "self" and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
         if named:
             return named
-    candidate = getattr(inspect.getmodule(cls), f"{cls.__name__}Config", None)
-    if isinstance(candidate, type) and dataclasses.is_dataclass(candidate):
-        return _dataclass_fields(candidate)
     return None
 
 

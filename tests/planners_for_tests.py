@@ -21,6 +21,7 @@ class ConstantHeading(Planner):
     """Always the same heading (default pi: due -x), so a start near x_min leaves the area."""
 
     name = "constant_heading"
+    config_class = ConstantHeadingConfig
 
     def __init__(self, **config):
         self.cfg = ConstantHeadingConfig(**config)
@@ -81,6 +82,7 @@ class InterruptAfter(Circler):
     """Simulates Ctrl-C (KeyboardInterrupt) at the start of episode ``episodes + 1`` (in-process runs)."""
 
     name = "interrupt_after"
+    config_class = InterruptAfterConfig
 
     def __init__(self, **config):
         self.cfg = InterruptAfterConfig(**config)

@@ -103,54 +103,61 @@ class Other:
 
 class KeepsConfigElsewhere(Planner):
     name = "keeps_config_elsewhere"
+    config_class = KnobsConfig
+    config_attr = "knobs"
 
     def __init__(self, **config):
         self.knobs = KnobsConfig(**config)
+        self.state = Other()  # a second dataclass: the declaration says which one is the config
         self.headings = [0.0, 1.0]
 
     def act(self, obs):
         return 0.0
 
 
-class TwoDataclasses(KeepsConfigElsewhere):
-    name = "two_dataclasses"
-
-    def __init__(self, **config):
-        super().__init__(**config)
-        self.state = Other()
-
-
-class SaysWhich(TwoDataclasses):
-    name = "says_which"
-    config_attr = "knobs"
-
-
-class SaysWrong(TwoDataclasses):
-    name = "says_wrong"
+class PointsAtTheWrongAttribute(KeepsConfigElsewhere):
+    name = "points_at_the_wrong_attribute"
     config_attr = "headings"
 
 
-class DeclaresItsClass(TwoDataclasses):
-    name = "declares_its_class"
-    config_class = KnobsConfig
+class DeclaresNothing(Planner):
+    name = "declares_nothing"
+
+    def __init__(self, **config):
+        self.cfg = KnobsConfig(**config)
+
+    def act(self, obs):
+        return 0.0
 
 
-def test_config_finds_the_one_dataclass_whatever_its_attribute_is_called():
+def test_config_is_the_declared_class_in_the_declared_attribute():
     p = KeepsConfigElsewhere(speed=2.5)
     assert p.config() == {"speed": 2.5} and p.config_object() is p.knobs
     run_probe_headings(p, n_steps=2)  # reset keeps the Task (a dataclass): not the config
     assert p.config() == {"speed": 2.5}
-    assert SaysWhich(speed=3.0).config() == {"speed": 3.0}
-    assert DeclaresItsClass(speed=4.0).config() == {"speed": 4.0}  # config_class picks it out
-    assert make_planner("tests.planners_for_tests:GoWest").config() == {}  # no dataclass: no config
+    assert make_planner("tests.planners_for_tests:GoWest").config() == {}  # no config_class: no config
+    assert make_planner("tests.planners_for_tests:ConstantHeading", heading=1.0).config() == {"heading": 1.0}
 
 
-def test_config_refuses_to_guess_between_two_dataclasses():
-    with pytest.raises(TypeError, match="TwoDataclasses holds 2 dataclass instances") as info:
-        TwoDataclasses().config()
-    assert str(info.value) == (f"planner {__name__}:TwoDataclasses holds 2 dataclass instances (self.knobs, "
-                               "self.state); set the class attribute config_attr to the one that is its config "
-                               "(e.g. config_attr = 'knobs')")
-    with pytest.raises(TypeError, match=r"sets config_attr = 'headings' but self.headings is list, not a "
-                                        "dataclass instance; point config_attr at"):
-        SaysWrong().config()
+def test_a_config_that_is_not_where_its_declaration_says_is_refused():
+    with pytest.raises(TypeError, match="declares config_class = KnobsConfig but self.headings") as info:
+        PointsAtTheWrongAttribute().config()
+    assert str(info.value) == (f"planner {__name__}:PointsAtTheWrongAttribute declares config_class = KnobsConfig "
+                               "but self.headings is list; store the config instance there in __init__ (or point "
+                               "config_attr at the attribute that holds it)")
+    # a config kept but not declared would vanish from the manifests
+    with pytest.raises(TypeError, match="declares no config_class") as info:
+        DeclaresNothing(speed=2.0).config()
+    assert str(info.value) == (f"planner {__name__}:DeclaresNothing keeps a KnobsConfig in self.cfg but declares "
+                               "no config_class; set config_class = KnobsConfig so its config is recorded and "
+                               "--config is checked")
+
+
+def test_a_config_class_that_is_not_a_dataclass_is_refused_where_the_planner_is_defined():
+    with pytest.raises(TypeError, match=r"sets config_class = <class 'dict'>, which is not a dataclass"):
+        class DictConfig(Planner):
+            name = "dict_config"
+            config_class = dict
+
+            def act(self, obs):
+                return 0.0

@@ -26,6 +26,7 @@ class RandomHeading(Planner):
     """A uniformly random heading each step, drawn from the episode's planner rng."""
 
     name = "random_heading"
+    config_class = RandomHeadingConfig
 
     def __init__(self, **config):
         self.cfg = RandomHeadingConfig(**config)
@@ -68,6 +69,7 @@ class HeadToEstimate(Planner):
     """Head straight for the belief's current position estimate (weighted particle mean)."""
 
     name = "head_to_estimate"
+    config_class = HeadToEstimateConfig
 
     def __init__(self, **config):
         self.cfg = HeadToEstimateConfig(**config)

@@ -141,3 +141,50 @@ def test_action_sets_map_actions_to_headings():
         d.heading(4)
     with pytest.raises(ValueError, match="n=1"):
         DiscreteHeadings(1)
+
+
+# ---- what an agent declares to the base -------------------------------------------------------------
+
+def test_an_agent_config_without_an_encoder_is_refused_where_the_agent_is_defined():
+    @dataclasses.dataclass(frozen=True)
+    class NoEncoderConfig:
+        n_headings: int = 8
+
+    with pytest.raises(TypeError, match="NoEncoderConfig has no field encoder") as info:
+        class NoEncoder(TinyDQN):
+            name = "no_encoder"
+            config_class = NoEncoderConfig
+    assert str(info.value) == (f"agent {__name__}:test_an_agent_config_without_an_encoder_is_refused_where_the_"
+                               "agent_is_defined.<locals>.NoEncoder: config_class NoEncoderConfig has no field "
+                               'encoder; add it (e.g. encoder: str = "mean_std", a name of '
+                               "ste_bench.agents.common.encoders)")
+
+
+def test_the_base_settings_a_config_lacks_take_the_declared_defaults():
+    tiny = TinyDQN()  # its config has encoder and reward, none of the other base fields
+    assert {name: tiny.base_setting(name) for name in ("env_rules", "info_obs", "train_freq", "gmm_iters")} == {
+        "env_rules": None, "info_obs": False, "train_freq": None, "gmm_iters": None}
+    assert tiny.base_setting("reward") is tiny.cfg.reward
+    cig = CIGRL()
+    assert cig.base_setting("info_obs") is False and cig.base_setting("gmm_features") == cig.cfg.gmm_features
+    assert set(type(tiny).BASE_CONFIG_FIELDS) >= set(type(tiny).REQUIRED_CONFIG_FIELDS)
+
+
+def test_model_declarations_come_from_the_learner_model_class_and_default_for_a_plain_sb3_class():
+    from stable_baselines3 import DQN
+
+    from ste_bench.agents.common.learner_model import (
+        EpisodeLogValues,
+        LearnerModel,
+        declared_by,
+        episode_log_values,
+    )
+    from ste_bench.agents.mvg_rddpg.recurrent import RecurrentDDPG, SequenceReplayBuffer
+
+    assert declared_by(DQN) == ({}, ())
+    classes, rebuilt = declared_by(RecurrentDDPG)
+    assert classes["replay_buffer_class"] is SequenceReplayBuffer and rebuilt == ("_rng",)
+    assert all(math.isnan(v) for v in dataclasses.astuple(episode_log_values(object())))
+    for name in ("pc_dqn", "aid_rl", "gmm_ig_rl", "agdc", "mvg_rddpg", "cig_rl"):
+        assert issubclass(planner_class(name)().model_class, LearnerModel), name
+    assert EpisodeLogValues().ent_coef != EpisodeLogValues().ent_coef  # NaN: no such quantity

@@ -33,6 +33,7 @@ import torch as th
 from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 
+from ..common.learner_model import EpisodeLogValues, LearnerModel
 from .curiosity import CuriosityModule, CuriosityTrainer
 from .curiosity_config import CuriosityConfig
 from .lean_sac import lean_sac_train, lean_update_applies, use_fused_adam
@@ -68,7 +69,7 @@ class CuriosityReplayBuffer(ReplayBuffer):
         return state
 
 
-class CuriositySAC(SAC):
+class CuriositySAC(SAC, LearnerModel):
     """SAC with CIG-RL's curiosity reward.  Extra arguments (all keyword, with defaults so SB3's
     ``load`` can rebuild the object before restoring its saved attributes):
 
@@ -250,4 +251,13 @@ class CuriositySAC(SAC):
         out["batches"] = n
         self.curiosity_stats = {"r_a": 0.0, "fwd": 0.0, "inv": 0.0, "batches": 0}
         return out
+
+    def episode_log_values(self) -> EpisodeLogValues:
+        """The curiosity means since the last episode (``pop_curiosity_stats``), alpha when it is tuned
+        (NaN for a fixed one, which SB3 keeps as ``ent_coef_tensor``) and ``q_range``."""
+        stats = self.pop_curiosity_stats()
+        q_min, q_max = self.q_range()
+        ent_coef = float(self.log_ent_coef.detach().exp()) if self.log_ent_coef is not None else math.nan
+        return EpisodeLogValues(r_a=stats["r_a"], fwd=stats["fwd"], inv=stats["inv"], ent_coef=ent_coef,
+                                q_min=q_min, q_max=q_max)
 

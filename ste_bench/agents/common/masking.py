@@ -27,6 +27,8 @@ import math
 
 import numpy as np
 
+from .learner_model import LearnerModel
+
 
 def feasible_heading_mask(task, position, n_headings: int) -> np.ndarray:
     """(n_headings,) bool: True where the move of heading 2 pi k / n_headings stays inside ``task``'s
@@ -54,7 +56,7 @@ def masked_dqn_class() -> type:
     import torch as th
     from stable_baselines3 import DQN
 
-    class MaskedDQN(DQN):
+    class MaskedDQN(DQN, LearnerModel):
         """SB3's DQN whose rollout actions are masked to the feasible headings when ``mask_infeasible``:
         the warm-up's and epsilon's exploratory actions are drawn uniformly over them (with the action
         space's generator, which SB3 seeds), the greedy action is the arg-max of Q over them.  The update,

@@ -1,19 +1,6 @@
 """The base of learned planners on stable-baselines3: everything about an agent that is not its method.
 
-A new agent is one short file (see ``agents/README.md`` for a complete one): a documented config
-dataclass, its variants as data, the SB3 model class and ``build_model``::
-
-    class MyAgent(SB3Planner):
-        name = "my_agent"
-        config_class = MyConfig                     # a frozen dataclass; ``encoder`` names the encoder
-        VARIANTS = {"default": {}, "small": {"net_arch": (32,)}}
-        model_path = "stable_baselines3:DQN"        # imported only when needed (torch)
-
-        def actions(self):                          # default: ContinuousHeading (a in [-1, 1] -> a * pi)
-            return DiscreteHeadings(self.cfg.n_headings)
-
-        def build_model(self, vec_env, profile, seed):
-            return self.model_class("MlpPolicy", vec_env, ..., seed=seed, device="cpu")
+How to add an agent, with a complete one: ``agents/README.md`` ("Adding a learned planner").
 
 What the base does, once for every agent:
 
@@ -50,8 +37,13 @@ What the base does, once for every agent:
 * ``config()`` (for results manifests), ``save`` / ``load``, and a ``__deepcopy__`` that shares the
   read-only policy (the runner deep-copies a planner for its warm-up).
 
+What an agent declares: ``config_class`` (with an ``encoder`` field, and any of
+``BASE_CONFIG_FIELDS``, which the base reads through ``base_setting``: a field the config lacks takes
+that table's default) and a model class; an agent's own SB3 model class derives from
+``learner_model.LearnerModel`` to declare the classes its checkpoints name and its training-log columns.
+
 Hooks an agent may override: ``make_encoder`` (default: ``make_encoder(cfg.encoder)``, with
-``cfg.gmm_components`` / ``cfg.gmm_iters`` / ``cfg.gmm_features`` for ``gmm``; the observation is
+``gmm_components`` / ``gmm_iters`` / ``gmm_features`` for ``gmm``; the observation is
 ``state_encoder``'s: that encoder, with each heading's expected information added when the config's
 ``info_obs`` is set, ``information_state.py``), ``information_headings``, ``actions``,
 ``reward_config`` (default: ``cfg.reward``), ``make_env``, ``policy_action`` (e.g. a recurrent policy
@@ -82,6 +74,7 @@ from .checkpoint import (
     verified_manifest,
 )
 from .configs import apply_overrides, check_config, config_from_dict, config_to_dict, merge_overrides, parse_number
+from .learner_model import declared_by
 from .rewards import RewardConfig
 
 if TYPE_CHECKING:
@@ -112,8 +105,23 @@ class SB3Planner(LearnedPlanner):
         manifest, checkpoint: the loaded checkpoint's manifest and folder (None without one).
     """
 
-    #: The config dataclass (frozen; its field defaults are the ``default`` variant).
+    #: The config dataclass (frozen; its field defaults are the ``default`` variant).  Besides the
+    #: agent's own fields it may carry those of ``BASE_CONFIG_FIELDS``; it must carry ``encoder``.
     config_class: ClassVar[type]
+    #: The config fields this base reads, with the value it takes when ``config_class`` has no such
+    #: field (``base_setting``); ``encoder`` (a name of ``encoders.make_encoder``) has none: it is
+    #: required, checked where the agent class is defined.
+    BASE_CONFIG_FIELDS: ClassVar[dict[str, Any]] = {
+        "encoder": None,
+        "reward": None,          # the training reward (``RewardConfig``); None: ``RewardConfig()``
+        "env_rules": None,       # ``env_rules.EnvRules`` applied to the training env; None: the env as is
+        "info_obs": False,       # each heading's expected information in the state (``information_state``)
+        "train_freq": None,      # SB3's ``train_freq``; None: the model class's default
+        "gmm_components": None,  # the ``gmm`` encoder's options; None: the encoder's defaults
+        "gmm_iters": None,
+        "gmm_features": None,
+    }
+    REQUIRED_CONFIG_FIELDS: ClassVar[tuple[str, ...]] = ("encoder",)
     #: Named variants: nested overrides of the config's defaults.
     VARIANTS: ClassVar[dict[str, dict]] = {"default": {}}
     #: Variants carrying a number: prefix -> path of the field it sets (``<prefix>_<x>``); a key that
@@ -135,6 +143,28 @@ class SB3Planner(LearnedPlanner):
     REBUILT_ON_LOAD: ClassVar[tuple[str, ...]] = ("lr_schedule", "exploration_schedule", "_last_obs",
                                                   "_last_original_obs", "_last_episode_starts", "ep_info_buffer",
                                                   "ep_success_buffer")
+
+    #: The field names of ``config_class`` (set where the agent class is defined).
+    _config_fields: ClassVar[frozenset[str]] = frozenset()
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if "config_class" not in cls.__dict__:
+            return  # an intermediate base (``DQNPlanner``): its agents declare the class
+        import dataclasses
+
+        names = frozenset(f.name for f in dataclasses.fields(cls.config_class))
+        missing = [name for name in cls.REQUIRED_CONFIG_FIELDS if name not in names]
+        if missing:
+            raise TypeError(f"agent {cls.__module__}:{cls.__qualname__}: config_class "
+                            f"{cls.config_class.__name__} has no field {', '.join(missing)}; add it (e.g. "
+                            "encoder: str = \"mean_std\", a name of ste_bench.agents.common.encoders)")
+        cls._config_fields = names
+
+    def base_setting(self, name: str) -> Any:
+        """The config's value of ``BASE_CONFIG_FIELDS[name]``, or that entry's default when the agent's
+        ``config_class`` has no such field."""
+        return getattr(self.cfg, name) if name in self._config_fields else self.BASE_CONFIG_FIELDS[name]
 
     def __init__(self, checkpoint: str | Path | None = None, variant: str = "default",
                  action: str = "deterministic", feasible: bool = False):
@@ -232,23 +262,23 @@ class SB3Planner(LearnedPlanner):
     # ---- the pieces shared by training and evaluation ----------------------------------------
     def make_encoder(self) -> encoders.BeliefEncoder:
         """A fresh encoder of the config: the same one in training (``make_env``) and evaluation (``act``).
-        For ``gmm``, ``cfg.gmm_components`` / ``cfg.gmm_iters`` / ``cfg.gmm_features`` where the config
-        has them."""
-        cfg = self.cfg
+        For ``gmm``, the config's ``gmm_components`` / ``gmm_iters`` / ``gmm_features`` where it has them
+        (``base_setting``)."""
         kwargs = {}
-        if cfg.encoder == "gmm":
+        if self.cfg.encoder == "gmm":
             for field, arg in (("gmm_components", "n_components"), ("gmm_iters", "n_iter"),
                                ("gmm_features", "features")):
-                if hasattr(cfg, field):
-                    kwargs[arg] = getattr(cfg, field)
-        return encoders.make_encoder(cfg.encoder, **kwargs)
+                value = self.base_setting(field)
+                if value is not None:
+                    kwargs[arg] = value
+        return encoders.make_encoder(self.cfg.encoder, **kwargs)
 
     def state_encoder(self) -> encoders.BeliefEncoder:
         """The encoder of the policy's observation, in training and evaluation: ``make_encoder``'s,
         wrapped in the information state (``information_state.InformationState`` over
         ``information_headings``) when the config's ``info_obs`` is set."""
         encoder = self.make_encoder()
-        if getattr(self.cfg, "info_obs", False):
+        if self.base_setting("info_obs"):
             from .information_state import InformationState
 
             encoder = InformationState(encoder, self.information_headings())
@@ -267,7 +297,7 @@ class SB3Planner(LearnedPlanner):
 
     def reward_config(self) -> RewardConfig:
         """The training env's reward pieces: ``cfg.reward`` when the config has one, else the defaults."""
-        reward = getattr(self.cfg, "reward", None)
+        reward = self.base_setting("reward")
         return reward if reward is not None else RewardConfig()
 
     # ---- training (the Trainer protocol) ------------------------------------------------------
@@ -280,7 +310,7 @@ class SB3Planner(LearnedPlanner):
     def training_env_spec(self, env_spec: EnvSpec) -> EnvSpec:
         """``env_spec`` with the config's ``env_rules`` (``env_rules.EnvRules``) applied, when it has
         them: the spec ``make_env`` is given in training (``binding.training_env``)."""
-        rules = getattr(self.cfg, "env_rules", None)
+        rules = self.base_setting("env_rules")
         return rules.training_env_spec(env_spec) if rules is not None else env_spec
 
     def make_env(self, env_spec: EnvSpec, seed: int) -> STEEnv:
@@ -314,25 +344,25 @@ class SB3Planner(LearnedPlanner):
         """A value from code for every entry of a checkpoint's saved data that SB3 would unpickle (SB3's
         ``custom_objects``; ``model_file.load_model`` refuses a pickled entry missing here, so loading
         runs no code from the file): the spaces (``observation_space``, ``action_space.space()``), the
-        model class's classes (``checkpoint_classes``: named by module path in the file, so a module
+        model class's classes (``LearnerModel.checkpoint_classes``: named by module path in the file, so a module
         move would break every older checkpoint; else the policy of ``policy_alias`` and SB3's
         ``ReplayBuffer``), ``train_freq`` (the config's, else the model class's default), ``None`` for
         what SB3 rebuilds on loading or at the next ``learn`` (``REBUILT_ON_LOAD`` and the model class's
-        ``checkpoint_rebuilt``) and, for an agent that overrides this, config objects it rebuilds from
+        ``LearnerModel.checkpoint_rebuilt``) and, for an agent that overrides this, config objects it rebuilds from
         the manifest's config (CIG-RL's ``curiosity_cfg``).  Called after ``cfg`` is the manifest's."""
         import inspect
 
         from stable_baselines3.common.buffers import ReplayBuffer
 
         model_class = self.model_class
-        classes = dict(getattr(model_class, "checkpoint_classes", {}))
+        classes, model_rebuilt = declared_by(model_class)  # ``learner_model.LearnerModel``'s declarations
         if "policy_class" not in classes:
             classes["policy_class"] = model_class.policy_aliases[self.policy_alias]
         classes.setdefault("replay_buffer_class", ReplayBuffer)
-        train_freq = getattr(self.cfg, "train_freq", None)
+        train_freq = self.base_setting("train_freq")
         if train_freq is None:
             train_freq = inspect.signature(model_class.__init__).parameters["train_freq"].default
-        rebuilt = (*self.REBUILT_ON_LOAD, *getattr(model_class, "checkpoint_rebuilt", ()))
+        rebuilt = (*self.REBUILT_ON_LOAD, *model_rebuilt)
         return {"observation_space": self.observation_space(), "action_space": self.actions().space(),
                 "train_freq": train_freq, **dict.fromkeys(rebuilt), **classes}
 
@@ -370,7 +400,9 @@ class SB3Planner(LearnedPlanner):
         self.snapshot = snapshot
         self.policy = model.policy
         self.policy.set_training_mode(False)
-        gaussian = hasattr(getattr(self.policy, "actor", None), "get_action_dist_params")
+        from stable_baselines3.sac.policies import SACPolicy
+
+        gaussian = isinstance(self.policy, SACPolicy)  # its actor is SAC's squashed Gaussian
         if self.action != "deterministic" and not gaussian:
             raise ValueError(f"action={self.action!r} needs a policy with a Gaussian actor (SAC); the "
                              f"{type(self.policy).__name__} of {directory} has none: use action=deterministic")

@@ -48,6 +48,7 @@ from .checkpoint import (
     sha256_file,
     snapshot_path,
 )
+from .learner_model import episode_log_values
 from .profiles import TrainingProfile, snapshot_steps
 
 if TYPE_CHECKING:
@@ -157,17 +158,13 @@ class _Run:
 
     def log_episode(self, model, info: dict, ret: float, length: int) -> None:
         self.episodes += 1
-        stats = model.pop_curiosity_stats() if hasattr(model, "pop_curiosity_stats") else {}
-        ent = getattr(model, "log_ent_coef", None)
-        ent_coef = float(ent.detach().exp()) if ent is not None else float("nan")
-        q_min, q_max = model.q_range() if hasattr(model, "q_range") else (math.nan, math.nan)
+        own = episode_log_values(model)  # the model's columns (NaN where it has no such quantity)
         try:
             self._writer.writerow([
                 self.episodes, model.num_timesteps, model._n_updates, f"{self.wall():.3f}",
                 info.get("scenario_id", -1), f"{ret:.6g}", length, int(bool(info.get("is_success", False))),
-                info.get("reason", ""), f"{info.get('error_m', math.nan):.4g}", f"{stats.get('r_a', math.nan):.6g}",
-                f"{stats.get('fwd', math.nan):.6g}", f"{stats.get('inv', math.nan):.6g}", f"{ent_coef:.6g}",
-                f"{q_min:.6g}", f"{q_max:.6g}",
+                info.get("reason", ""), f"{info.get('error_m', math.nan):.4g}", f"{own.r_a:.6g}",
+                f"{own.fwd:.6g}", f"{own.inv:.6g}", f"{own.ent_coef:.6g}", f"{own.q_min:.6g}", f"{own.q_max:.6g}",
             ])
         except OSError as err:  # a full disk surfaces when the buffer is flushed: name the file
             raise OSError(err.errno, err.strerror or str(err), str(self.dir / LOG_NAME)) from err

@@ -54,6 +54,8 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.utils import polyak_update
 from torch import nn
 
+from ..common.learner_model import LearnerModel
+
 
 # ------------------------------------------------------------------------------------------- networks
 def _mlp(in_dim: int, net_arch) -> tuple[nn.Sequential, int]:
@@ -324,7 +326,7 @@ def masked_mean(x: th.Tensor, mask: th.Tensor) -> th.Tensor:
     return (x * mask).sum() / mask.sum().clamp_min(1.0)
 
 
-class RecurrentDDPG(OffPolicyAlgorithm):
+class RecurrentDDPG(OffPolicyAlgorithm, LearnerModel):
     """Recurrent DDPG (see the module docstring) as an SB3 off-policy algorithm.
 
     Args:
