@@ -32,6 +32,7 @@ from typing import ClassVar, Final
 import numpy as np
 
 from .belief.view import BeliefView
+from .config_records import config_to_dict
 from .sim.plume import PlumeParams
 from .sim.sensor import SensorModel
 
@@ -207,10 +208,11 @@ class Planner(abc.ABC):
     def config(self) -> dict:
         """The planner's resolved hyperparameters, written into every run manifest.
 
-        ``dataclasses.asdict`` of the declared config (``config_object``), or ``{}`` when it has none.
+        The declared config's record (``config_records.config_to_dict``: ``dataclasses.asdict``'s form,
+        less the fields whose record rule leaves them out), or ``{}`` when it declares none.
         """
         cfg = self.config_object()
-        return dataclasses.asdict(cfg) if cfg is not None else {}
+        return config_to_dict(cfg) if cfg is not None else {}
 
     def config_object(self):
         """The planner's ``config_class`` instance (``self.<config_attr>``), or None when it declares none.

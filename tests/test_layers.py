@@ -28,7 +28,8 @@ PACKAGE = "ste_bench"
 #: Layers, lowest first: a module may import its own layer and those before it, never a later one.
 #: A name is a module or a package (its submodules included); the root package counts as ``ste_bench``.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("_jit", "_arrays", "errors", "names", "config_values", "protocol"),  # leaves: no import but each other
+    # leaves: no import but each other
+    ("_jit", "_arrays", "errors", "names", "config_values", "config_records", "protocol"),
     ("envs",),                                                 # env presets as data
     ("ste_bench", "gym_registration", "provenance"),           # the lazy package facade, run metadata
     ("sim",),                                                  # plume, sensor, scenarios

@@ -105,7 +105,7 @@ Version history:
 * Before the training protocol (``docs/learned_planners.md``, section 1; checkpoints whose manifest has
   no ``env_rules``): the refusal at the boundary (the agent stays, senses again, gets the penalty;
   scored under ``out_of_area``), epsilon decayed over 10 % of the run (15,000 steps at ``short``) and no
-  heading mask (``LEGACY_WHEN_ABSENT``).
+  heading mask (the fields' ``when_absent``).
 * The gain's weight was 1 until the reward audit chose 10; that reading is the labelled variant
   ``ig_x1``, its checkpoints relabelled, not retrained (``scripts/relabel_training.py``).
 """

@@ -45,6 +45,7 @@ from ..belief.information import (
 )
 from ..belief.legacy_grid import DEFAULT_LEGACY_LIKELIHOOD
 from ..belief.reading_grid import check_reading_grid
+from ..config_records import recorded_field
 from ..planner import Observation, Planner, Task
 from .legacy_rule import check_legacy_options, public_argmax
 
@@ -69,7 +70,7 @@ class InformationPlannerConfig:
         reading_grid: "predictive" (default: the grid above, over the whole predictive range) or
             "legacy" (the lab's public code's scores and nanargmax: ``legacy_rule``, which also checks
             the options it fixes).  Recorded in ``config()`` only when not "predictive"
-            (``RECORDED_WHEN_SET``).
+            (``omit_at_default``).
         legacy_likelihood: the likelihood of the legacy scores, "suite" (default) or "public"
             (``legacy_rule``); only with reading_grid = "legacy".  Recorded in ``config()`` only when
             not "suite".
@@ -82,15 +83,10 @@ class InformationPlannerConfig:
     spacing: str = DEFAULT_SPACING
     tie_tol: float = DEFAULT_TIE_TOL
     method: str = DEFAULT_METHOD
-    reading_grid: str = DEFAULT_READING_GRID
-    legacy_likelihood: str = DEFAULT_LEGACY_LIKELIHOOD
-
-    #: Fields added after results were committed, with the default that reproduces those results:
-    #: ``GreedyCandidatePlanner.config()`` omits such a field while it has that default, so a results
-    #: folder made before the field existed stays bound to the same config (resume and
-    #: scripts/check_reproduces.py compare ``config()`` with the manifest).
-    RECORDED_WHEN_SET: ClassVar[dict] = {"reading_grid": DEFAULT_READING_GRID,
-                                         "legacy_likelihood": DEFAULT_LEGACY_LIKELIHOOD}
+    # Added after results were committed: left out of ``config()`` at their default, so a results
+    # folder made before they existed stays bound to the same config (``config_records``).
+    reading_grid: str = recorded_field(DEFAULT_READING_GRID, omit_at_default=True)
+    legacy_likelihood: str = recorded_field(DEFAULT_LEGACY_LIKELIHOOD, omit_at_default=True)
 
     def __post_init__(self) -> None:
         if int(self.n_headings) != self.n_headings or self.n_headings < 1:
@@ -164,15 +160,6 @@ class GreedyCandidatePlanner(Planner):
         self.headings = candidate_headings(int(self.cfg.n_headings), self.cfg.heading_offset)
         #: The last decision's scores over all headings (-inf where the move leaves the area).
         self.last_scores: np.ndarray | None = None
-
-    def config(self) -> dict:
-        """The resolved config, less the ``RECORDED_WHEN_SET`` fields that have their default (so the
-        committed folders of the default planners stay bound to the config they were made with)."""
-        out = super().config()
-        for name, default in self.cfg.RECORDED_WHEN_SET.items():
-            if name in out and out[name] == default:
-                del out[name]
-        return out
 
     @abc.abstractmethod
     def candidate_scores(self, obs: Observation, candidates: np.ndarray) -> np.ndarray:

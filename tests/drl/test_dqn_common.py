@@ -15,10 +15,11 @@ from ste_bench.agents.common.dqn import DQNPlanner, DQNSettings, build_dqn
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.gmm_ig_rl import GMMIGRL
 from ste_bench.agents.pc_dqn import PCDQN
+from ste_bench.config_records import when_absent_values
 
 # Every DQN setting is recorded: the training protocol's fields (env_rules, exploration_steps,
-# mask_infeasible) too, so a manifest without them is one from before (DQNSettings.LEGACY_WHEN_ABSENT).
-# info_obs is recorded only when set (DQNSettings.RECORDED_WHEN_SET): the default folders keep their keys.
+# mask_infeasible) too, so a manifest without them is one from before (their when_absent, config_records).
+# info_obs is recorded only when set (omit_at_default): the default folders keep their keys.
 DQN_KEYS = [f.name for f in dataclasses.fields(DQNSettings) if f.name != "info_obs"]
 # The manifest keys of each default config, in order: new training folders are bound to them.
 MANIFEST_KEYS = {
@@ -98,7 +99,7 @@ def test_a_manifest_from_before_the_protocol_rebuilds_the_config_it_was_trained_
     from ste_bench.agents.common.configs import config_from_dict
     from ste_bench.agents.common.env_rules import EnvRules
 
-    old = {k: v for k, v in agent().config_dict().items() if k not in DQNSettings.LEGACY_WHEN_ABSENT}
+    old = {k: v for k, v in agent().config_dict().items() if k not in when_absent_values(DQNSettings)}
     cfg = config_from_dict(agent.config_class, old)
     assert (cfg.env_rules, cfg.exploration_steps, cfg.mask_infeasible) == (EnvRules(), 0, False)
     new = agent().cfg

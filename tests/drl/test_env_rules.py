@@ -17,6 +17,7 @@ from ste_bench.agents.common.env import STEEnv
 from ste_bench.agents.common.env_rules import EnvRules, trained_boundary
 from ste_bench.agents.common.profiles import get_profile
 from ste_bench.agents.common.rewards import RewardConfig
+from ste_bench.config_records import when_absent_values
 from ste_bench.envs import load_env
 from ste_bench.registry import planner_class
 
@@ -94,7 +95,7 @@ def test_a_manifest_without_env_rules_rebuilds_the_suite_rule_and_binds_as_it_wa
     from ste_bench.runner.records import first_difference
 
     trainer = planner_class(name)()
-    legacy = {k: v for k, v in trainer.config_dict().items() if k not in trainer.config_class.LEGACY_WHEN_ABSENT}
+    legacy = {k: v for k, v in trainer.config_dict().items() if k not in when_absent_values(trainer.config_class)}
     assert config_from_dict(trainer.config_class, legacy).env_rules == EnvRules()
     binding = training_binding(trainer, SMALL, get_profile("smoke"), 0)
     assert first_difference(binding, binding) is None
@@ -121,7 +122,7 @@ def test_shi_env_sets_the_clip_rule_only():
     default = planner_class("agdc")().config_dict()
     shi = planner.config_dict()
     # Shi's agent is not masked and its epsilon is as before: those two keys hold their legacy values,
-    # which manifests leave out (configs.LEGACY_WHEN_ABSENT), so committed shi_env folders stay bound.
+    # which manifests leave out (the fields' when_absent, config_records), so committed shi_env folders stay bound.
     assert set(default) - set(shi) == {"mask_infeasible", "exploration_steps"}
     assert {k: v for k, v in default.items() if k in shi} == shi
     spec = training_env(planner, SMALL, get_profile("smoke"))

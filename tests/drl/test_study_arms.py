@@ -99,7 +99,7 @@ def test_a_default_config_records_exactly_the_keys_of_the_committed_manifests():
     assert not {"gmm_features", "target_entropy", "ent_coef_init"} & set(cfg)
     assert "scale" not in cfg["reward"] and "inverse_target" not in cfg["curiosity"]
     # The committed checkpoint predates the training protocol: its keys are today's less env_rules (the
-    # one field recorded since, LEGACY_WHEN_ABSENT), and it rebuilds the suite's boundary rule.
+    # one field recorded since, its when_absent), and it rebuilds the suite's boundary rule.
     committed = json.loads((COMMITTED / "manifest.json").read_text())["agent_config"]  # committed: must exist
     assert {k: v for k, v in cfg.items() if k != "env_rules"} == committed
     assert config_from_dict(CIGRLConfig, committed) == CIGRLConfig(env_rules=EnvRules())

@@ -128,8 +128,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
 
+from ...config_records import recorded_field
 from ..common.configs import check_learner_config
 from ..common.encoders import GMMFeatures
 from ..common.env_rules import EnvRules
@@ -169,7 +169,7 @@ class CIGRLConfig:
             IV-D, Eq. 21); ``enabled=False`` is the "w/o curiosity" ablations' setting.
         reward: the pieces and constants of the extrinsic reward r_e (``RewardConfig``, Eq. 16-20).
 
-    Study arms (defaults = what was trained so far; ``RECORDED_WHEN_SET``: in manifests only when set):
+    Study arms (defaults = what was trained so far; ``omit_at_default``: in manifests only when set):
 
         gmm_features: optional GMM state features (``encoders.GMMFeatures``: ``log_std``,
             ``relative``, ``prev_move``); all off is the state of Eq. 14-15.  Only with ``encoder="gmm"``.
@@ -197,7 +197,7 @@ class CIGRLConfig:
             also scored under (the protocol's one rule, docs/design.md section 4; Eq. 19's -5 is paid on
             each clipped move); a variant may set a convergence test and success radius of training.
             Always recorded; a manifest from before the protocol has none and rebuilds the suite's rule
-            (``LEGACY_WHEN_ABSENT``, ``common/configs.py``).
+            (its ``when_absent``, ``ste_bench/config_records.py``).
     """
 
     net_arch: tuple[int, ...] = (256, 64)
@@ -211,21 +211,14 @@ class CIGRLConfig:
     gmm_iters: int = 5            # warm-started EM iterations per step
     curiosity: CuriosityConfig = field(default_factory=CuriosityConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
-    gmm_features: GMMFeatures = field(default_factory=GMMFeatures)
-    target_entropy: float | None = None
-    ent_coef_init: float = 1.0
-    imitation_weight: float = 0.0
-    env_rules: EnvRules = field(default_factory=lambda: EnvRules(boundary="clip"))
-    ent_coef_max: float = 0.0
-    behaviour_cloning: bool = False
-    info_obs: bool = False
-
-    #: Fields added after checkpoints were committed: left out of manifests at their default.
-    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("gmm_features", "target_entropy", "ent_coef_init",
-                                                    "imitation_weight", "ent_coef_max", "behaviour_cloning",
-                                                    "info_obs")
-    #: What a manifest from before the training protocol meant by the absent keys (``common/configs.py``).
-    LEGACY_WHEN_ABSENT: ClassVar[dict[str, Any]] = {"env_rules": EnvRules}
+    gmm_features: GMMFeatures = recorded_field(default_factory=GMMFeatures, omit_at_default=True)
+    target_entropy: float | None = recorded_field(None, omit_at_default=True)
+    ent_coef_init: float = recorded_field(1.0, omit_at_default=True)
+    imitation_weight: float = recorded_field(0.0, omit_at_default=True)
+    env_rules: EnvRules = recorded_field(default_factory=lambda: EnvRules(boundary="clip"), when_absent=EnvRules)
+    ent_coef_max: float = recorded_field(0.0, omit_at_default=True)
+    behaviour_cloning: bool = recorded_field(False, omit_at_default=True)
+    info_obs: bool = recorded_field(False, omit_at_default=True)
 
     def __post_init__(self) -> None:
         check_learner_config(self)

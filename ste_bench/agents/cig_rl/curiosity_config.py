@@ -6,6 +6,8 @@ import math
 from dataclasses import asdict, dataclass
 from typing import ClassVar
 
+from ...config_records import recorded_field
+
 INVERSE_TARGETS = ("action", "cos_sin")
 
 
@@ -49,12 +51,10 @@ class CuriosityConfig:
     decoupled: bool = True
     feature_dim: int = 32
     hidden: int = 64
-    inverse_target: str = "action"
-    stop_gradient_target: bool = False
-    normalise_reward: bool = False
+    inverse_target: str = recorded_field("action", omit_at_default=True)
+    stop_gradient_target: bool = recorded_field(False, omit_at_default=True)
+    normalise_reward: bool = recorded_field(False, omit_at_default=True)
 
-    #: Fields added after checkpoints were committed: left out of manifests at their default.
-    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("inverse_target", "stop_gradient_target", "normalise_reward")
     #: Decay of ``normalise_reward``'s moving average of the batch-mean L_fwd.
     REWARD_NORM_DECAY: ClassVar[float] = 0.99
 

@@ -5,20 +5,9 @@ config dataclasses (``CuriosityConfig``, ``RewardConfig``, ...).  Ranges are eac
 business (its ``__post_init__`` raises ValueError); ``check_config`` adds what holds for every config:
 each field has its declared type and every float is finite, so no NaN or inf reaches torch.
 
-Fields added after checkpoints and results were committed are listed in the dataclass's
-``RECORDED_WHEN_SET`` (a ClassVar tuple of field names): ``config_to_dict`` leaves such a field out
-while it has its default, so the manifests of a default config keep exactly the keys they had (a
-training folder or results folder stays bound to the same config, ``records.first_difference``), and
-``config_from_dict`` fills the absent key with that default again.
-
-A field whose default changed after checkpoints were committed (the training protocol:
-the boundary rule, exploration in absolute env steps, masked headings) lists its value before the
-change in the dataclass's ``LEGACY_WHEN_ABSENT`` (a ClassVar dict of field name to value, or to a
-zero-argument callable for a dataclass value): ``config_from_dict`` fills an absent key from there, so
-a manifest written before the change rebuilds the config it was trained with, not today's default;
-``config_to_dict`` leaves the field out while it holds that value, so such a config writes the
-manifest it always wrote (its results folders still reproduce and stay bound), and records it at any
-other value (today's defaults included).
+How a field is recorded in manifests (left out at its default, or what an absent key means for a
+field whose default changed) is the field's own metadata, read by ``config_to_dict`` /
+``config_from_dict`` (``ste_bench/config_records.py``, re-exported here).
 """
 
 from __future__ import annotations
@@ -28,7 +17,11 @@ import math
 import typing
 from typing import Any
 
+from ...config_records import config_from_dict, config_to_dict, recorded_field
 from ...config_values import is_bool, is_int, is_real
+
+__all__ = ["apply_overrides", "check_config", "config_from_dict", "config_to_dict", "merge_overrides",
+           "parse_number", "recorded_field"]
 
 
 def apply_overrides(cfg: Any, overrides: dict, prefix: str = "") -> Any:
@@ -71,62 +64,6 @@ def merge_overrides(first: dict, second: dict) -> dict:
             value = merge_overrides(out[key], value)
         out[key] = value
     return out
-
-
-def config_to_dict(cfg: Any) -> dict:
-    """``dataclasses.asdict(cfg)`` less the ``RECORDED_WHEN_SET`` fields (of ``cfg`` and of every nested
-    config) that have their default (see the module docstring)."""
-    out = {}
-    omit = getattr(type(cfg), "RECORDED_WHEN_SET", ())
-    legacy = getattr(type(cfg), "LEGACY_WHEN_ABSENT", {})
-    for f in dataclasses.fields(cfg):
-        value = getattr(cfg, f.name)
-        if f.name in omit:
-            default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
-            if value == default:
-                continue
-        if f.name in legacy:
-            before = legacy[f.name]() if callable(legacy[f.name]) else legacy[f.name]
-            if value == before:  # the value an absent key means: written as before, so old folders stay bound
-                continue
-        out[f.name] = _plain(value)
-    return out
-
-
-def _plain(value: Any) -> Any:
-    if dataclasses.is_dataclass(value):
-        return config_to_dict(value)
-    if isinstance(value, list | tuple):
-        return type(value)(_plain(v) for v in value)
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    return value
-
-
-def config_from_dict(cls: type, data: dict) -> Any:
-    """Rebuild a config dataclass from its ``dataclasses.asdict`` form (as stored in a manifest): nested
-    config fields from their dicts, tuple fields from JSON lists; absent keys take their
-    ``LEGACY_WHEN_ABSENT`` value where the config lists one, else their defaults.
-
-    Raises:
-        TypeError: ``data`` has a key the config does not know, or is not a dict.
-        ValueError: a value the config refuses.
-    """
-    if not isinstance(data, dict):
-        raise TypeError(f"{cls.__name__} needs a dict, got {type(data).__name__}")
-    hints = typing.get_type_hints(cls)
-    kwargs = {}
-    for key, legacy in getattr(cls, "LEGACY_WHEN_ABSENT", {}).items():
-        if key not in data:
-            kwargs[key] = legacy() if callable(legacy) else legacy
-    for key, value in data.items():
-        tp = hints.get(key)
-        if dataclasses.is_dataclass(tp) and isinstance(value, dict):
-            value = config_from_dict(tp, value)
-        elif (tp is tuple or typing.get_origin(tp) is tuple) and isinstance(value, list):
-            value = tuple(value)
-        kwargs[key] = value
-    return cls(**kwargs)
 
 
 def check_config(cfg: Any, prefix: str = "") -> None:

@@ -29,16 +29,17 @@ Importable without torch: ``build_dqn`` takes the model class (``SB3Planner.mode
 The training protocol is the default of every DQN agent: epsilon over 50,000 env steps at every
 profile, the "clip" boundary rule in training and evaluation, and only the headings that stay inside
 the area, exploring and greedy (``masking.py``).  Checkpoints trained before it rebuild their own
-settings from their manifests (``DQNSettings.LEGACY_WHEN_ABSENT``).
+settings from their manifests (the fields' ``when_absent``, ``ste_bench/config_records.py``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ...config_records import recorded_field
 from .actions import DiscreteHeadings
 from .configs import check_learner_config
 from .env_rules import EnvRules
@@ -87,9 +88,9 @@ class DQNSettings:
         info_obs: add each heading's expected information to the state (``information_state.py``; the
             ``info_obs`` variant); False by default, the method's own state.
 
-    ``LEGACY_WHEN_ABSENT``: a manifest written before the training protocol has none of the last three
-    keys and rebuilds the config it was trained with (fraction-based epsilon, the suite's boundary rule,
-    no mask; ``configs.py``).
+    A manifest written before the training protocol has none of ``env_rules``, ``exploration_steps``,
+    ``mask_infeasible`` and rebuilds the config it was trained with (fraction-based epsilon, the suite's
+    boundary rule, no mask: their ``when_absent``, ``config_records``).
     """
 
     n_headings: int = 8
@@ -102,16 +103,12 @@ class DQNSettings:
     exploration_fraction: float = 0.1
     exploration_initial_eps: float = 1.0
     exploration_final_eps: float = 0.05
-    env_rules: EnvRules = field(default_factory=lambda: EnvRules(boundary="clip"))
-    exploration_steps: int = 50_000
-    mask_infeasible: bool = True
-    info_obs: bool = False
-
-    #: Fields added after checkpoints were committed: left out of manifests at their default.
-    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("info_obs",)
-    #: What a manifest from before the training protocol meant by the absent keys (``configs.py``).
-    LEGACY_WHEN_ABSENT: ClassVar[dict[str, Any]] = {"env_rules": EnvRules, "exploration_steps": 0,
-                                                    "mask_infeasible": False}
+    # A manifest from before the training protocol has none of these three keys: ``when_absent`` is
+    # what it was trained with (``config_records``).
+    env_rules: EnvRules = recorded_field(default_factory=lambda: EnvRules(boundary="clip"), when_absent=EnvRules)
+    exploration_steps: int = recorded_field(50_000, when_absent=0)
+    mask_infeasible: bool = recorded_field(True, when_absent=False)
+    info_obs: bool = recorded_field(False, omit_at_default=True)  # added after checkpoints were committed
 
 
 def check_dqn_config(cfg: Any) -> None:

@@ -18,7 +18,7 @@ What each rule changes:
 The empty values ("" and 0.0) keep the preset's rule.  Every learned planner's default config sets
 ``boundary = "clip"`` (the training protocol's one rule, docs/design.md section 4) and records ``env_rules`` in its
 manifests; a manifest written before has no ``env_rules`` and rebuilds ``EnvRules()``, the preset's
-"suite" rule it was trained under (``LEGACY_WHEN_ABSENT`` of the configs, ``configs.py``).
+"suite" rule it was trained under (the field's ``when_absent``, ``ste_bench/config_records.py``).
 """
 
 from __future__ import annotations

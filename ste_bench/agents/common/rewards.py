@@ -54,13 +54,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import ClassVar
 
 import numpy as np
 
 from ...belief.gmm import GMMFit
 from ...belief.information import mutual_information
 from ...belief.view import BeliefView
+from ...config_records import recorded_field
 from ...planner import Task
 
 #: The choices of ``RewardConfig.information_kind``: Eq. 16's expected MI, or the realised GMM information gain.
@@ -109,12 +109,9 @@ class RewardConfig:
     out_of_area_penalty: float = -5.0
     out_of_area_ends_episode: bool = False
     mi_cells: int = 50
-    scale: float = 1.0
-    information_weight: float = 1.0
-    information_kind: str = "mi"
-
-    #: Fields added after checkpoints were committed: left out of manifests at their default.
-    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("scale", "information_weight", "information_kind")
+    scale: float = recorded_field(1.0, omit_at_default=True)
+    information_weight: float = recorded_field(1.0, omit_at_default=True)
+    information_kind: str = recorded_field("mi", omit_at_default=True)
 
     def __post_init__(self) -> None:
         if self.distance_units not in ("normalised", "metres"):

@@ -33,7 +33,7 @@ What the base does, once for every agent:
   distribution's mass is); ``feasible`` = ``False`` (default) or ``True``
   (a heading whose move would leave the area becomes the nearest feasible one,
   ``actions.nearest_feasible_heading``).  ``config()`` records an option only when it is not at its
-  default (``EVAL_DEFAULTS``), so results made before the options existed stay bound to their config.
+  default (``EvalOptions``), so results made before the options existed stay bound to their config.
 * ``config()`` (for results manifests), ``save`` / ``load``, and a ``__deepcopy__`` that shares the
   read-only policy (the runner deep-copies a planner for its warm-up).
 
@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import abc
 import importlib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -73,7 +74,15 @@ from .checkpoint import (
     snapshot_steps_of,
     verified_manifest,
 )
-from .configs import apply_overrides, check_config, config_from_dict, config_to_dict, merge_overrides, parse_number
+from .configs import (
+    apply_overrides,
+    check_config,
+    config_from_dict,
+    config_to_dict,
+    merge_overrides,
+    parse_number,
+    recorded_field,
+)
 from .learner_model import declared_by
 from .rewards import RewardConfig
 
@@ -85,6 +94,21 @@ if TYPE_CHECKING:
     from ...envs import EnvSpec
     from .env import STEEnv
     from .profiles import TrainingProfile
+
+
+@dataclass(frozen=True)
+class EvalOptions:
+    """How a loaded policy is used at evaluation (``--config KEY=VALUE``; never the training config),
+    recorded in a run's config only when not at the default, so results folders made before the
+    options existed stay bound to the same config (``config_records``).
+
+    Attributes:
+        action: "deterministic" (the policy's mode), "stochastic" or "circular_mean" (module docstring).
+        feasible: turn a heading that would leave the area into the nearest feasible one.
+    """
+
+    action: str = recorded_field("deterministic", omit_at_default=True)
+    feasible: bool = recorded_field(False, omit_at_default=True)
 
 
 class SB3Planner(LearnedPlanner):
@@ -131,9 +155,6 @@ class SB3Planner(LearnedPlanner):
     VARIANT_SEPARATOR: ClassVar[str] = "+"
     #: "package.module:Class" of the SB3 algorithm (imported on first use, so the module needs no torch).
     model_path: ClassVar[str]
-    #: The evaluation options and their defaults (today's behaviour); ``config()`` omits an option at
-    #: its default, so results folders made before the options existed stay bound to the same config.
-    EVAL_DEFAULTS: ClassVar[dict] = {"action": "deterministic", "feasible": False}
     ACTION_CHOICES: ClassVar[tuple[str, ...]] = ("deterministic", "stochastic", "circular_mean")
     #: The name ``build_model`` gives SB3 for the policy (``model_class.policy_aliases``): its class is
     #: what loading a checkpoint uses (unless the model class's ``checkpoint_classes`` names one).
@@ -302,7 +323,7 @@ class SB3Planner(LearnedPlanner):
 
     # ---- training (the Trainer protocol) ------------------------------------------------------
     def config_dict(self) -> dict:
-        """The checked config as plain data, less the ``RECORDED_WHEN_SET`` fields at their default
+        """The checked config as plain data, less the fields their record rule leaves out
         (``configs.config_to_dict``: a default config keeps the keys of the committed manifests)."""
         check_config(self.cfg)
         return config_to_dict(self.cfg)
@@ -419,9 +440,7 @@ class SB3Planner(LearnedPlanner):
             if self.snapshot is not None:  # the model at S env steps (``snapshots/model-<S>.zip``)
                 out["checkpoint"].update(model_sha256=m[SNAPSHOTS_KEY][str(self.snapshot)],
                                          env_steps=self.snapshot, snapshot=True)
-        for name, default in self.EVAL_DEFAULTS.items():
-            if getattr(self, name) != default:
-                out[name] = getattr(self, name)
+        out.update(config_to_dict(EvalOptions(action=self.action, feasible=self.feasible)))  # only those set
         return out
 
     def reset(self, task: Task, rng: np.random.Generator) -> None:

@@ -132,11 +132,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ...belief.view import BeliefView
+from ...config_records import recorded_field
 from ...planner import Observation, Task
 from ..common.encoders import BeliefEncoder, fit_belief_gmm
 from ..common.env_rules import EnvRules
@@ -197,8 +198,8 @@ class MVGRDDPGConfig:
         info_obs: add each of 8 evenly spaced headings' expected information to the state
             (``common/information_state.py``; the ``info_obs`` variant).
 
-    ``LEGACY_WHEN_ABSENT``: a manifest written before the training protocol (no ``env_rules``, no
-    ``exploration_steps``) rebuilds the config it was trained with (``common/configs.py``).
+    A manifest written before the training protocol (no ``env_rules``, no ``exploration_steps``) rebuilds
+    the config it was trained with (the fields' ``when_absent``, ``ste_bench/config_records.py``).
     """
 
     net_arch: tuple[int, ...] = (256, 64)
@@ -222,16 +223,10 @@ class MVGRDDPGConfig:
     conc_max: float = 100.0
     wind_speed_max: float = 20.0
     reward: MVGReward = field(default_factory=MVGReward)
-    env_rules: EnvRules = field(default_factory=lambda: EnvRules(boundary="clip"))
-    exploration_steps: int = 50_000
-    exploration_final_std: float = 0.1
-    info_obs: bool = False
-
-    #: Fields added after checkpoints were committed: left out of manifests at their default.
-    RECORDED_WHEN_SET: ClassVar[tuple[str, ...]] = ("info_obs",)
-    #: What a manifest from before the training protocol meant by the absent keys (``common/configs.py``).
-    LEGACY_WHEN_ABSENT: ClassVar[dict[str, Any]] = {"env_rules": EnvRules, "exploration_steps": 0,
-                                                    "exploration_final_std": 0.0}
+    env_rules: EnvRules = recorded_field(default_factory=lambda: EnvRules(boundary="clip"), when_absent=EnvRules)
+    exploration_steps: int = recorded_field(50_000, when_absent=0)
+    exploration_final_std: float = recorded_field(0.1, when_absent=0.0)
+    info_obs: bool = recorded_field(False, omit_at_default=True)
 
     def __post_init__(self) -> None:
         if not (self.net_arch and all(isinstance(n, int) and not isinstance(n, bool) and n >= 1
