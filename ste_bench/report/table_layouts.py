@@ -37,7 +37,9 @@ from .table_rows import (
     INFO_STATE_TITLE,
     INFO_VARIANT,
     LEGACY_GRID,
+    LEGACY_GRID_LEAF,
     MCNEMAR,
+    MORE_HEADINGS,
     MTD,
     PAPER_PLANNERS,
     PROFILE_ORDER,
@@ -99,15 +101,17 @@ class Builder:
     # ------------------------------------------------------------------ groups of folders
 
     def main_group(self, rule: str, env: str, planner: str, variant_ok=None,
-                   profiles: tuple[str, ...] = PROFILE_ORDER) -> tuple[Folder, ...]:
+                   profiles: tuple[str, ...] = PROFILE_ORDER, leaf_ok=None) -> tuple[Folder, ...]:
         """The folders of a planner's main row (``table_rows`` docstring), lowest seed first; () if none.
-        ``profiles``: the profiles to look at, most trained first (one of them: that profile's row)."""
+        ``profiles``: the profiles to look at, most trained first (one of them: that profile's row);
+        ``leaf_ok``: a test of the folder name (e.g. one evaluation mode of a labelled row)."""
         plain = self.cat.get(rule, env, planner)
         if variant_ok is None and plain is not None and not plain.learned:
             return (plain,)
         ok = variant_ok or (lambda v: v == "default")
         cands = [f for f in self.cat.in_env(rule, env)
-                 if f.learned and f.planner == planner and ok(f.trained_variant) and f.trained_env == env]
+                 if f.learned and f.planner == planner and ok(f.trained_variant) and f.trained_env == env
+                 and (leaf_ok is None or leaf_ok(f.leaf))]
         for profile in profiles:
             chosen: dict[int, Folder] = {}
             here = [f for f in cands if f.profile == profile]
@@ -311,13 +315,13 @@ class Builder:
             floors.rows += self.single_rows(b, rule, f"{name} (`{leaf}`)", leaf, envs, metrics, True, tests)
         heads = Section(x + "more candidate headings (the paper's Infotaxis and Entrotaxis score 4)")
         for key, name in PAPER_PLANNERS[:2]:
-            for n in (8, 16):
+            for n in MORE_HEADINGS:
                 leaf = f"{key}__h{n}"
                 heads.rows += self.single_rows(b, rule, f"{name}, {n} headings (`{leaf}`)", leaf, envs, metrics,
                                                True, tests, expect={"n_headings": n})
         grid = Section(x + LEGACY_GRID)
         for key, name in PAPER_PLANNERS[:2]:
-            leaf = f"{key}__legacy_grid"
+            leaf = f"{key}__{LEGACY_GRID_LEAF}"
             grid.rows += self.single_rows(b, rule, f"{name}, public code's reading grid (`{leaf}`)", leaf, envs,
                                           metrics, True, tests, expect={"reading_grid": "legacy"})
         source = Section(x + SOURCE_RULES_TITLE)
@@ -338,8 +342,8 @@ class Builder:
         info, info_pairs = self._info_state_section(b, rule, envs, metrics, tests, x, mains)
         sections += [s for s in (shorts,) if s.rows] + [floors, heads, grid, source] + ([former] if former.rows else [])
         sections += [s for s in (beyond, info) if s.rows]
-        fixed = {leaf for leaf, _ in FLOORS} | {f"{k}__h{n}" for k, _ in PAPER_PLANNERS[:2] for n in (8, 16)} \
-            | {f"{k}__legacy_grid" for k, _ in PAPER_PLANNERS[:2]} \
+        fixed = {leaf for leaf, _ in FLOORS} | {f"{k}__h{n}" for k, _ in PAPER_PLANNERS[:2] for n in MORE_HEADINGS} \
+            | {f"{k}__{LEGACY_GRID_LEAF}" for k, _ in PAPER_PLANNERS[:2]} \
             | {_beyond_leaf(k, n) for k, _ in BEYOND for n in BEYOND_HEADINGS}
         paper_keys = [k for k, _ in PAPER_PLANNERS]
         trained, other = Section(x + "other trained folders of the learned planners (not a main row)"), \

@@ -36,6 +36,32 @@ PAPER_PLANNERS = (("infotaxis", "Infotaxis"), ("entrotaxis", "Entrotaxis"), ("pc
                   ("mvg_rddpg", "MVG-RDDPG"), ("agdc", "AGDC"), ("aid_rl", "AID-RL"),
                   ("gmm_ig_rl", "GMM IG-RL"), ("cig_rl", "CIG-RL"))
 FLOORS = (("random_heading", "Random heading"), ("head_to_estimate", "Head to the estimate"))
+
+
+@dataclass(frozen=True)
+class LabelledRow:
+    """A row of a labelled variant (never the paper's method), pooled like a main row: the folders of
+    ``planner`` trained as ``variant`` whose name ends in ``leaf_suffix`` (its evaluation mode)."""
+
+    title: str
+    planner: str
+    variant: str
+    leaf_suffix: str
+
+    def variant_ok(self, variant: str | None) -> bool:
+        return variant == self.variant
+
+    def leaf_ok(self, leaf: str) -> bool:
+        return leaf.endswith(self.leaf_suffix)
+
+
+#: The CIG-RL study's chosen labelled variant (docs/cig_rl_study.md), in README's Table III.
+STUDY_ROW = LabelledRow("CIG-RL `imitate1+prev_move`, supervised by Infotaxis (a labelled variant, not the paper's "
+                        "method; sampled + feasible)", "cig_rl", "imitate1+prev_move", "-stoch-feasible")
+#: The explanatory rows' heading counts of Infotaxis and Entrotaxis (the paper's score 4): ``<key>__h<n>``.
+MORE_HEADINGS = (8, 16)
+#: The leaf suffix of a planner's row on the public code's reading grid: ``<key>__legacy_grid``.
+LEGACY_GRID_LEAF = "legacy_grid"
 #: Training budget profiles that can give a main row, best first.
 PROFILE_ORDER = ("paper", "long", "short")
 #: Table IV's rows in the paper's order (CIG-RL's training variants).
@@ -69,7 +95,7 @@ EXPLAINED_ROWS = {
                         "jitter); the floor of a planner that uses the belief but no information measure",
     **{f"{k}__h{n}": f"{name} scoring {n} candidate headings instead of the paper's 4 (the same reading grid and "
                      "candidate rule)" for k, name in (("infotaxis", "Infotaxis"), ("entrotaxis", "Entrotaxis"))
-       for n in (8, 16)},
+       for n in MORE_HEADINGS},
     "infotaxis__legacy_grid": "Infotaxis on the public code's 20 future-reading values, linspace(max(0, z - 3s), "
                               "z + 3s, 20) around the current reading z, scoring sum_j S_j (H(w) - H(w'_j)) with S_j "
                               "unnormalised (`belief.information`, \"Legacy reading grid\")",
