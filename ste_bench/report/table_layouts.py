@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import robustness_table
+from . import table_notes as N
 from .metrics import Estimate, stratified_bootstrap_ratio
 from .move_stats import REVERSAL_DEG, MoveStats, read_move_stats
 from .results_catalog import RULES, Catalog, Folder
@@ -222,23 +223,13 @@ class Builder:
 
     def _cell_notes(self, rule: str, envs: tuple[str, ...], paper_table: str | None, tests: list,
                     sections: list[Section]) -> list[str]:
-        notes = [
-            "Our cells: value [95 % interval] n=episodes; for a learned planner also its training profile and "
-            "seeds.  SR: Wilson interval.  MTD (and SN): mean over the successful episodes, n counts them, "
-            "seeded percentile bootstrap (10,000 resamples).  A row pooled over training seeds gives the pooled "
-            "value over all their episodes with a two-level bootstrap (seeds, then scenarios within each seed; "
-            "`metrics.stratified_bootstrap_ratio`), and each seed's own values below it; with two or three "
-            "seeds its seed level is coarse (with two, a resample holds seed 0 twice, seed 1 twice, or both).",
-        ]
+        notes = [N.CELLS]
         if paper_table:
-            notes.append(f"*paper*: the CIG-RL paper's {paper_table} (`paper_tables/paper_numbers.toml`), not ours; "
-                         "blank where the paper has no such row.")
+            notes.append(N.PAPER.format(paper_table=paper_table))
         notes.append(self._significance_note(rule, envs))
-        notes.append("Main row of a learned planner: its folders `<planner>__<profile>[-seedN]` of the default "
-                     "training variant, trained on that env, of the best profile available in the order "
-                     + " > ".join(PROFILE_ORDER) + "; their seeds are pooled.")
+        notes.append(N.MAIN_ROW.format(profiles=" > ".join(PROFILE_ORDER)))
         if any(isinstance(c, Ours) and c.est is None for s in sections for r in s.rows for c in r.cells):
-            notes.append(f"{MISSING}: no results yet (the cell fills in when its results folder lands).")
+            notes.append(N.NO_RESULTS_YET.format(missing=MISSING))
         return notes
 
     def _significance_note(self, rule: str, envs: tuple[str, ...]) -> str:
@@ -253,15 +244,7 @@ class Builder:
             else:
                 refs.append(f"{env}: `{g[0].rel}` (lowest seed), with " + ", ".join(f"`{f.rel}`" for f in g[1:])
                             + " for the seed-aware test")
-        return (f"{DAGGER}: the SR differs from the reference at p < {ALPHA:g}.  "
-                "A row of one results folder (a training-free planner, one training seed, a seed row): two-sided "
-                "exact McNemar test on the discordant pairs of the shared frozen scenarios "
-                "(`metrics.paired_comparison`), against the reference's lowest training seed.  A row pooled over 2 "
-                "or more training seeds: the seed-aware paired test, against every seed of the reference "
-                f"(`metrics.paired_pooled_comparison`): marked when the {100 * (1 - ALPHA):g} % two-level paired "
-                "bootstrap interval of the SR difference (training seeds of the row and of the reference "
-                "resampled, then the shared scenarios, the same for both) excludes 0.  Reference: CIG-RL's main "
-                "row on the same env (" + "; ".join(refs) + ").  The reference itself is not tested.")
+        return N.SIGNIFICANCE.format(dagger=DAGGER, alpha=ALPHA, level=100 * (1 - ALPHA), refs="; ".join(refs))
 
     @staticmethod
     def _paired_md(tests: list[_Test]) -> str:
@@ -367,39 +350,18 @@ class Builder:
             explained.append(self._what_folder_is(rule, envs, leaf, fs))
         sections += [s for s in (trained, other) if s.rows]
         notes = self._cell_notes(rule, envs, "Table III", tests, sections)
-        notes += [
-            "Ours: 1,000 frozen evaluation scenarios per env, success = converged (position std < 0.1 m) with "
-            "the estimate within 1 m (`docs/conventions.md`).  The paper trains every DRL planner for 80,000 "
-            "episodes; our `short` profile is about 1 % of that, so a `short` row says what that budget buys.",
-            "SR at end (not in the paper): the share of episodes whose final estimate lies within 1 m of the "
-            "source, whether or not the filter converged (an episode that hit the step limit or left the area "
-            "counts when its estimate is close; Wilson interval; seeds pooled as for SR).  A row far above its "
-            "SR finds the source but does not bring the filter to the stop rule.",
-            f"Rev. (not in the paper): the share of moves that reverse the move before (a turn beyond "
-            f"{REVERSAL_DEG:g} degrees; `report/move_stats.py`), over the moves of n evenly spaced episodes of "
-            "the row's folders (n in the cell), each replayed and checked against its committed row "
-            "(`scripts/move_stats.py`, `results/move_stats.csv`); two-level bootstrap over seeds and episodes.  "
-            "A memoryless policy that shuttles between two cells scores high; "
-            f"{MISSING} where the folder has not been measured on its current rows.",
-            "Explanatory rows (docs/results.md, \"Explanatory rows\"), one line each:",
-        ]
+        notes += [note.format(reversal_deg=REVERSAL_DEG, missing=MISSING) for note in N.TABLE3]
         beyond_leaves = {_beyond_leaf(k, n) for k, _ in BEYOND for n in BEYOND_HEADINGS}
         notes += [f"`{leaf}`: {line}." for leaf, line in EXPLAINED_ROWS.items()
                   if (leaf not in FORMER_LEAVES or leaf in former_shown)
                   and (leaf not in beyond_leaves or beyond.rows)]
         if info.rows:
-            notes.append(f"`<agent>__{INFO_VARIANT}`: the agent's own state, reward and learner, its observation "
-                         f"extended by the expected information of the next reading at each of {INFO_HEADINGS} "
-                         "headings (Infotaxis's kernels; `agents/common/information_state.py`): a labelled "
-                         "variant, not the paper's method (docs/learned_planners.md).")
+            notes.append(N.INFO_STATE.format(variant=INFO_VARIANT, headings=INFO_HEADINGS))
         notes += [f"{line} (read from its manifest)." for line in explained]
         old = sorted({f.rel for key, _ in PAPER_PLANNERS for env in envs for f in self.main_group(rule, env, key)
                       if f.pre_protocol})
         if old:
-            notes.append("Rows from checkpoints trained before the training protocol (the move out of the area refused "
-                         "in training and the episode ended `out_of_area` in evaluation; epsilon or action noise "
-                         "over the first 10 % of the run; no heading mask), not yet retrained under it: "
-                         + ", ".join(f"`{r}`" for r in old) + " (docs/learned_planners.md, section 1).")
+            notes.append(N.PRE_PROTOCOL_MAIN.format(folders=", ".join(f"`{r}`" for r in old)))
         b.table = Table("table3", "Table III: comparison with existing methods (ours beside the paper's)",
                         "SR (%) and MTD (m) per environment; our value with its 95 % interval and count, the "
                         "paper's beside it.", self._groups(envs, metrics, True), sections, notes,
@@ -531,15 +493,9 @@ class Builder:
             old |= {f.rel for fs in groups.values() for f in fs if f.pre_protocol}
             sec.rows += self.group_rows(b, rule, label, groups, envs, metrics, paper, tests)
         notes = self._cell_notes(rule, envs, paper_name, tests, [sec])
-        notes.append("A variant's row: its folders `cig_rl__<variant>-<profile>[-seedN]` (training variant read "
-                     "from the manifest) of the best profile available, " + " > ".join(PROFILE_ORDER)
-                     + "; compare rows of the same profile only (see each cell's tag).")
+        notes.append(N.VARIANT_ROW.format(profiles=" > ".join(PROFILE_ORDER)))
         if old:  # a paired test of such a row against a reference trained under the protocol mixes two protocols
-            notes.append("Rows from checkpoints trained before the training protocol (the move out of the area "
-                         "refused in training and the episode ended `out_of_area` in evaluation), not yet "
-                         "retrained under it: " + ", ".join(f"`{r}`" for r in sorted(old))
-                         + "; against a reference trained under the protocol they differ in the boundary rule "
-                         "as well as in the variant (docs/learned_planners.md, section 1).")
+            notes.append(N.PRE_PROTOCOL_VARIANT.format(folders=", ".join(f"`{r}`" for r in sorted(old))))
         return _Built(Table(stem, title, caption, self._groups(envs, metrics, True), [sec], notes,
                             self._paired_md(tests)), b.used)
 
@@ -596,24 +552,8 @@ class Builder:
         sections = [main] + ([extra] if extra.rows else [])
         predicted = self._mark_predictions(sections, envs, metrics, fitted=main.rows[0])
         notes = self._cell_notes(rule, envs, "Table VI", tests, sections)
-        notes += [
-            "Our `real_a` / `real_b` are simulated twins of the paper's 8 m x 8 m gym layouts (start (0, 0), 0.5 m "
-            "steps, success within 0.5 m) with isotropic-plume parameters we chose (`ste_bench/envs/README.md`), "
-            "scored on 1,000 frozen scenarios each; the paper's numbers are 10 real CO2 trials per layout, so "
-            "the two are not the same experiment.",
-            "SN: the paper's \"step number\", the steps a search took (the paper does not say whether failed "
-            "trials count); ours is the mean number of steps over the successful episodes (n counts them), "
-            "i.e. MTD / 0.5 m.",
-            *([f"{DOUBLE_DAGGER}: a prediction.  Our twins carry a model mismatch (the filter's plume is wrong, and "
-               "the wind meanders: `ste_bench/envs/real_a.toml`, `docs/model_mismatch.md`) whose one scale was "
-               "chosen on validation scenarios so that Infotaxis's SR on real_a matches the paper's 70 %; that "
-               "cell (Infotaxis, Env A) is therefore fitted, not predicted, and every other SR cell, real_b's "
-               "Infotaxis included, is a prediction of the calibrated twin."] if predicted else []),
-            "CT: mean decision time per step in ms (every decision weighs the same; bootstrap over episodes).  "
-            "The paper's CT is on an NVIDIA Jetson Xavier NX; ours is one single-threaded worker process on the "
-            "CPU that ran the evaluation (`versions.platform` in each manifest), so only ratios between our "
-            "rows are comparable.",
-        ]
+        notes += [N.TWINS, N.STEP_NUMBER, *([N.PREDICTION.format(double_dagger=DOUBLE_DAGGER)] if predicted else []),
+                  N.DECISION_TIME]
         b.table = Table("table6", "Table VI: real-world layouts (simulated twins; ours beside the paper's)",
                         "SR (%), SN (steps) and CT (ms) per layout.", self._groups(envs, metrics, True),
                         sections, notes, self._paired_md(tests))
@@ -678,31 +618,20 @@ class Builder:
         cols = [f"SR (%), {d_rule}", f"SR (%), {l_rule}", f"MTD (m), {d_rule}", f"MTD (m), {l_rule}",
                 f"rank, {d_rule}", f"rank, {l_rule}"]
         groups = [(ENV_TITLES[env], list(cols)) for env in envs]
-        notes = [
-            f"Every results folder present under both stop rules: the default ({d_rule}, the paper's \"standard "
-            f"deviation of the particle filter below 0.1\", folders `results/<env>/`) and a looser one ({l_rule}, "
-            "`results/stop_1m/<env>/`, made with `--env-set convergence_threshold=1.0`; trained planners are "
-            "evaluated from the same checkpoints, without retraining).  The rule of each folder is read from its "
-            "manifest; a folder whose manifest disagrees with where it lies is skipped (listed below).",
-            "rank: by SR among the rows of this table on that env under that rule (= marks a tie).  The looser "
-            "rule stops episodes earlier: MTD falls, an estimate declared earlier is more often outside the "
-            "1 m success radius, and an episode that ran out of moves under the strict rule may now converge.",
-        ] + self._cell_notes("default", envs, None, tests, [sec])[0:1]
+        notes = [N.STOP_RULES.format(strict=d_rule, loose=l_rule), N.RANKS,
+                 *self._cell_notes("default", envs, None, tests, [sec])[0:1]]
         refs = []
         for env in envs:
             for rule, txt in (("default", d_rule), ("stop_1m", l_rule)):
                 r = self.reference(rule, env)
                 refs.append(f"{env} {txt}: `{r.rel}`" if r else f"{env} {txt}: none")
-        notes.append(f"{DAGGER}: SR differs from the reference under the same rule at p < {ALPHA:g}, two-sided exact "
-                     "McNemar test on the shared frozen scenarios (every row here is one results folder; a row pooled "
-                     "over training seeds would take the seed-aware test of the other tables).  Reference: CIG-RL's "
-                     "main row (lowest seed) under that rule (" + "; ".join(refs) + ").")
+        notes.append(N.STOP_RULE_SIGNIFICANCE.format(dagger=DAGGER, alpha=ALPHA, refs="; ".join(refs)))
         if any(isinstance(c, Ours) and c.est is None for r in sec.rows for c in r.cells):
-            notes.append(f"{MISSING}: no results under one of the rules on that env.")
+            notes.append(N.STOP_RULE_MISSING.format(missing=MISSING))
         skipped = [n for n in self.cat.notes if "stop rule" in n]
         notes += [f"Skipped: {n}" for n in skipped]
         if not sec.rows:
-            notes.append("No planner has results under both rules yet.")
+            notes.append(N.STOP_RULE_EMPTY)
         b.table = Table("stop_rule", "Stop-rule sensitivity: SR, MTD and rank under two convergence thresholds",
                         "How SR, MTD and the ranking of planners move with the one convention the paper leaves "
                         "open.", groups, [sec], notes, self._paired_md(tests))
