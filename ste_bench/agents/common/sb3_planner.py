@@ -54,7 +54,7 @@ from __future__ import annotations
 
 import abc
 import importlib
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -172,9 +172,7 @@ class SB3Planner(LearnedPlanner):
         super().__init_subclass__(**kwargs)
         if "config_class" not in cls.__dict__:
             return  # an intermediate base (``DQNPlanner``): its agents declare the class
-        import dataclasses
-
-        names = frozenset(f.name for f in dataclasses.fields(cls.config_class))
+        names = frozenset(f.name for f in fields(cls.config_class))
         missing = [name for name in cls.REQUIRED_CONFIG_FIELDS if name not in names]
         if missing:
             raise TypeError(f"agent {cls.__module__}:{cls.__qualname__}: config_class "
