@@ -41,10 +41,11 @@ import hashlib
 import json
 import math
 import tomllib
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
 
+from ..config_records import config_to_dict, recorded_field
 from ..config_values import is_int, is_real
 from ..names import check_name
 
@@ -54,18 +55,18 @@ CONVERGENCE_METRICS = ("position_std_m", "normalised_std")
 #: the agent's penalty (``agents/common/env.py``); "clip": in training and evaluation alike the position
 #: is clipped to the area's edge and the move counts (the rule of Park's and Shi's public envs).
 BOUNDARY_RULES = ("suite", "clip")
-#: Episode-rule fields added after results were committed, with their defaults: omitted from ``to_dict``
-#: at these values, as the model-mismatch fields are.
-RULE_FIELDS = {"boundary": "suite"}
+#: Episode-rule fields added after results were committed (``EnvSpec``'s record rule leaves them out of
+#: ``to_dict`` at their defaults, as the model-mismatch fields): name -> default, filled below the class.
+RULE_FIELDS: dict[str, object] = {}
 #: How the model errors apply per scenario (``sim/mismatch.py``): as given, or each drawn uniformly
 #: from [-|e|, +|e|] on the scenario's own seed branch.
 MISMATCH_DRAWS = ("fixed", "uniform")
-#: The model-mismatch fields and their defaults (no mismatch): omitted from ``to_dict`` at these values.
 #: The largest fixed relative model error (a factor of 101): far beyond any plausible model error, and
 #: small enough that the assumed plume's arithmetic stays finite (1e300 would overflow it).
 MAX_RELATIVE_ERROR = 100.0
-MODEL_FIELDS = {"mismatch_D": 0.0, "mismatch_tau": 0.0, "mismatch_V": 0.0, "mismatch_chi_deg": 0.0,
-                "mismatch_draw": "fixed", "meander_std_deg": 0.0, "meander_corr_steps": 20.0}
+#: The model-mismatch fields and their defaults (no mismatch; left out of ``to_dict`` at these values):
+#: name -> default, filled from ``EnvSpec``'s fields below the class.
+MODEL_FIELDS: dict[str, object] = {}
 
 
 class EnvSpecError(ValueError):
@@ -143,15 +144,17 @@ class EnvSpec:
     convergence_metric: str
     convergence_threshold: float
     # Model mismatch (sim/mismatch.py): the plume the filter and the planners assume against the truth.
-    mismatch_D: float = 0.0            # relative error of the assumed diffusivity: D (1 + e)
-    mismatch_tau: float = 0.0          # relative error of the assumed particle lifetime
-    mismatch_V: float = 0.0            # relative error of the assumed wind speed
-    mismatch_chi_deg: float = 0.0      # error of the assumed wind direction, deg
-    mismatch_draw: str = "fixed"       # "fixed": the errors as given; "uniform": drawn per scenario
-    meander_std_deg: float = 0.0       # stationary std of the true wind direction around its mean, deg
-    meander_corr_steps: float = 20.0   # correlation time of that meander, in steps
+    # These and ``boundary`` were added after results were committed: left out of ``to_dict`` (so of the
+    # fingerprint and the manifests) at their defaults (``config_records``).
+    mismatch_D: float = recorded_field(0.0, omit_at_default=True)  # relative error of the assumed D: D (1 + e)
+    mismatch_tau: float = recorded_field(0.0, omit_at_default=True)  # of the assumed particle lifetime
+    mismatch_V: float = recorded_field(0.0, omit_at_default=True)  # of the assumed wind speed
+    mismatch_chi_deg: float = recorded_field(0.0, omit_at_default=True)  # error of the assumed wind direction, deg
+    mismatch_draw: str = recorded_field("fixed", omit_at_default=True)  # "fixed" as given; "uniform": per scenario
+    meander_std_deg: float = recorded_field(0.0, omit_at_default=True)  # std of the true wind direction, deg
+    meander_corr_steps: float = recorded_field(20.0, omit_at_default=True)  # that meander's correlation, steps
     # The boundary rule (BOUNDARY_RULES): "suite" (default) or "clip".
-    boundary: str = "suite"
+    boundary: str = recorded_field("suite", omit_at_default=True)
 
     def __post_init__(self) -> None:
         check_name("env name", self.name)
@@ -237,12 +240,8 @@ class EnvSpec:
 
     def to_dict(self) -> dict:
         """Every field, except the model-mismatch and rule fields that hold their defaults (module
-        docstring)."""
-        d = asdict(self)
-        for f, default in {**MODEL_FIELDS, **RULE_FIELDS}.items():
-            if d[f] == default:
-                del d[f]
-        return d
+        docstring; their record rule, ``config_records.config_to_dict``)."""
+        return config_to_dict(self)
 
     def fingerprint(self) -> str:
         """sha256 of the resolved spec: results made under another spec are refused on resume."""
@@ -256,6 +255,9 @@ class EnvSpec:
             raise ValueError(f"unknown env field(s) {', '.join(unknown)}: choose from {', '.join(names)}")
         return EnvSpec(**{**self.to_dict(), **changes})
 
+
+MODEL_FIELDS.update({f.name: f.default for f in fields(EnvSpec) if f.name.startswith(("mismatch_", "meander_"))})
+RULE_FIELDS.update({f.name: f.default for f in fields(EnvSpec) if f.name == "boundary"})
 
 PRESETS = ("env1", "env2", "real_a", "real_b")
 _ALIASES = {"1": "env1", "2": "env2", "a": "real_a", "b": "real_b"}
