@@ -24,6 +24,7 @@ import json
 import math
 import sys
 import time
+from dataclasses import astuple, dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -31,6 +32,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from ... import protocol, provenance
+from ...config_records import recorded_field, when_absent_values
 from ...envs import EnvSpec
 from ...runner import records
 from .binding import binding_difference, training_binding, training_dir, training_env
@@ -56,11 +58,45 @@ if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
     from stable_baselines3.common.vec_env import VecEnv
 
-LOG_COLUMNS = ("episode", "env_steps", "grad_steps", "wall_s", "scenario_id", "return_e", "length", "success",
-               "reason", "error_m", "r_a_mean", "fwd_loss", "inv_loss", "ent_coef", "q_min", "q_max")
-#: The log's columns before ``q_min`` / ``q_max`` (the critics' value range on the last minibatch, SAC
-#: agents only): committed logs keep them; a resumed one gains the two columns (NaN in its old rows).
-PREVIOUS_LOG_COLUMNS = LOG_COLUMNS[:-2]
+@dataclass(frozen=True)
+class LogRow:
+    """One row of ``train_log.csv``, a finished training episode: its fields are the columns, in order.
+
+    A column added after logs were committed says what the rows written before it hold, with the
+    record rule of a config field (``config_records.recorded_field(..., when_absent=...)``): a resumed
+    log in the older layout gains the column, that value in its old rows (``_cut_log``).
+
+    Attributes:
+        episode, env_steps, grad_steps, wall_s: counters at the episode's end (wall_s: s of training).
+        scenario_id, return_e, length, success, reason, error_m: the episode (training-branch scenario,
+            extrinsic return, steps, success, end reason, final estimate error in m).
+        r_a_mean, fwd_loss, inv_loss, ent_coef, q_min, q_max: the model's own quantities
+            (``learner_model.EpisodeLogValues``; NaN where it has none).
+    """
+
+    episode: int
+    env_steps: int
+    grad_steps: int
+    wall_s: float
+    scenario_id: int
+    return_e: float
+    length: int
+    success: int
+    reason: str
+    error_m: float
+    r_a_mean: float
+    fwd_loss: float
+    inv_loss: float
+    ent_coef: float
+    q_min: float = recorded_field(math.nan, when_absent=math.nan)  # added after logs were committed (SAC)
+    q_max: float = recorded_field(math.nan, when_absent=math.nan)
+
+
+LOG_COLUMNS = tuple(f.name for f in fields(LogRow))
+#: The columns a committed log may lack, with the value its rows mean by them (``LogRow``'s record rule).
+ADDED_LOG_COLUMNS = when_absent_values(LogRow)
+#: The older layout: the columns before those added (they are added at the end).
+PREVIOUS_LOG_COLUMNS = tuple(c for c in LOG_COLUMNS if c not in ADDED_LOG_COLUMNS)
 
 
 class Trainer(Protocol):
@@ -159,13 +195,13 @@ class _Run:
     def log_episode(self, model, info: dict, ret: float, length: int) -> None:
         self.episodes += 1
         own = episode_log_values(model)  # the model's columns (NaN where it has no such quantity)
+        row = LogRow(self.episodes, model.num_timesteps, model._n_updates, f"{self.wall():.3f}",
+                     info.get("scenario_id", -1), f"{ret:.6g}", length, int(bool(info.get("is_success", False))),
+                     info.get("reason", ""), f"{info.get('error_m', math.nan):.4g}", f"{own.r_a:.6g}",
+                     f"{own.fwd:.6g}", f"{own.inv:.6g}", f"{own.ent_coef:.6g}", f"{own.q_min:.6g}",
+                     f"{own.q_max:.6g}")  # the values as the log writes them (text where formatted)
         try:
-            self._writer.writerow([
-                self.episodes, model.num_timesteps, model._n_updates, f"{self.wall():.3f}",
-                info.get("scenario_id", -1), f"{ret:.6g}", length, int(bool(info.get("is_success", False))),
-                info.get("reason", ""), f"{info.get('error_m', math.nan):.4g}", f"{own.r_a:.6g}",
-                f"{own.fwd:.6g}", f"{own.inv:.6g}", f"{own.ent_coef:.6g}", f"{own.q_min:.6g}", f"{own.q_max:.6g}",
-            ])
+            self._writer.writerow(astuple(row))
         except OSError as err:  # a full disk surfaces when the buffer is flushed: name the file
             raise OSError(err.errno, err.strerror or str(err), str(self.dir / LOG_NAME)) from err
 
@@ -282,8 +318,8 @@ def _check_log(path: Path) -> None:
 
 def _cut_log(path: Path, episodes: int) -> None:
     """Keep the header and the first ``episodes`` rows (rows after the last checkpoint are replayed).
-    A log in the previous layout (``PREVIOUS_LOG_COLUMNS``) gets the current header and NaN in the new
-    columns of its kept rows, so every row of the file has the same columns."""
+    A log in the previous layout (``PREVIOUS_LOG_COLUMNS``) gets the current header and, in its kept
+    rows, each added column's ``when_absent`` value (NaN), so every row of the file has the same columns."""
     _check_log(path)
     if not path.exists():
         path.write_text(",".join(LOG_COLUMNS) + "\n")
@@ -293,7 +329,7 @@ def _cut_log(path: Path, episodes: int) -> None:
     if kept and not kept[-1].endswith("\n"):
         kept = kept[:-1]  # a row cut by the interruption
     if kept and kept[0].strip() == ",".join(PREVIOUS_LOG_COLUMNS):
-        pad = ",nan" * (len(LOG_COLUMNS) - len(PREVIOUS_LOG_COLUMNS))
+        pad = "".join(f",{value:.6g}" for value in ADDED_LOG_COLUMNS.values())  # as log_episode writes NaN
         kept = [",".join(LOG_COLUMNS) + "\n"] + [row.rstrip("\r\n") + pad + "\n" for row in kept[1:]]
     path.write_text("".join(kept))
 
