@@ -10,9 +10,11 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import pandas as pd
 
 from . import robustness_table
 from . import table_notes as N
+from .learning_curves import CURVE_CSV
 from .metrics import Estimate, stratified_bootstrap_ratio
 from .move_stats import REVERSAL_DEG, MoveStats, read_move_stats
 from .results_catalog import RULES, Catalog, Folder
@@ -21,6 +23,7 @@ from .table_render import DAGGER, DOUBLE_DAGGER, MISSING, Ours, Paper, Row, Sect
 from .table_rows import (
     ABLATIONS,
     ALPHA,
+    BEST_ON_VALIDATION,
     BEYOND,
     BEYOND_HEADINGS,
     BEYOND_TITLE,
@@ -129,6 +132,25 @@ class Builder:
         """Per env, the folders of ``planner`` trained as ``variant``, pooled like a main row
         (``main_group``): the rows of ``SOURCE_RULES`` and ``FORMER_DEFAULTS``."""
         return {env: self.main_group(rule, env, planner, variant_ok=lambda v: v == variant) for env in envs}
+
+    def best_on_validation(self, rule: str, group: tuple[Folder, ...]) -> tuple[Folder, ...]:
+        """Per training seed of ``group`` (final models), the folder of its best point on validation
+        (``curve.csv``'s ``best``: the snapshot's ``<leaf>-step<S>`` folder, or the final model itself);
+        () unless every seed's curve is scored and its best point has a frozen-set folder."""
+        out = []
+        for f in group:
+            curve_csv = (self.cat.root / "train" / f.trained_env / f"{f.planner}__{f.trained_variant}"
+                         / f"{f.profile}-seed{f.seed}" / CURVE_CSV)
+            try:
+                curve = pd.read_csv(curve_csv)
+                row = curve[curve["best"]].iloc[0]
+            except (OSError, ValueError, KeyError, IndexError, pd.errors.ParserError):
+                return ()
+            chosen = f if bool(row["final"]) else self.cat.get(rule, f.env, f"{f.leaf}-step{int(row['env_steps'])}")
+            if chosen is None:
+                return ()
+            out.append(chosen)
+        return tuple(out)
 
     def reference(self, rule: str, env: str) -> Folder | None:
         g = self.main_group(rule, env, "cig_rl")
@@ -357,6 +379,8 @@ class Builder:
                   and (leaf not in beyond_leaves or beyond.rows)]
         if info.rows:
             notes.append(N.INFO_STATE.format(variant=INFO_VARIANT, headings=INFO_HEADINGS))
+            if any(BEST_ON_VALIDATION in r.label for r in info.rows):
+                notes.append(N.BEST_ON_VALIDATION.format(variant=INFO_VARIANT, best=BEST_ON_VALIDATION))
         notes += [f"{line} (read from its manifest)." for line in explained]
         old = sorted({f.rel for key, _ in PAPER_PLANNERS for env in envs for f in self.main_group(rule, env, key)
                       if f.pre_protocol})
@@ -384,11 +408,18 @@ class Builder:
             mains |= {f.rel for g in groups.values() for f in g}
             sec.rows += self.group_rows(b, rule, f"{name}, information state (`{key}__{INFO_VARIANT}`)", groups,
                                         envs, metrics, {}, tests)
-            for env in envs:
-                g = groups[env]
+            best = {env: self.best_on_validation(rule, g) for env, g in groups.items()}
+            shown = [(f"{name} (`{key}__{INFO_VARIANT}`)", groups)]
+            if any(best.values()):
+                mains |= {f.rel for g in best.values() for f in g}
+                sec.rows += self.group_rows(b, rule, f"{name}, information state, {BEST_ON_VALIDATION}", best,
+                                            envs, metrics, {}, tests)
+                shown.append((f"{name} (`{key}__{INFO_VARIANT}`), {BEST_ON_VALIDATION}", best))
+            for (label, by_env), env in ((s, env) for s in shown for env in envs):
+                g = by_env[env]
                 if not g:
                     continue
-                cells = [f"{name} (`{key}__{INFO_VARIANT}`)", ENV_TITLES[env], _seeds_text([f.seed for f in g]),
+                cells = [label, ENV_TITLES[env], _seeds_text([f.seed for f in g]),
                          f"{100 * self.stats.row(g).sr.value:.1f}"]
                 for ref_group in (self.main_group(rule, env, key),
                                   tuple(f for f in (self.cat.get(rule, env, "head_to_estimate"),) if f),

@@ -57,6 +57,12 @@ INFO_STATE = ("`<agent>__{variant}`: the agent's own state, reward and learner, 
               "extended by the expected information of the next reading at each of {headings} "
               "headings (Infotaxis's kernels; `agents/common/information_state.py`): a labelled "
               "variant, not the paper's method (docs/learned_planners.md).")
+#: The information state's second reading: {best} (its name in the rows).
+BEST_ON_VALIDATION = ("`<agent>__{variant}`, {best}: per training seed, the point of its validation curve (the "
+                      "snapshots at 50,000 and 100,000 env steps and the final model; 100 validation scenarios of "
+                      "the eval branch, seed 7, `curve.csv`) with the highest SR, scored on the frozen scenarios: "
+                      "chosen on validation, never on the frozen set; a labelled second reading beside the final "
+                      "model (docs/learned_planners.md).")
 #: Table III's main rows trained before the protocol: {folders}.
 PRE_PROTOCOL_MAIN = ("Rows from checkpoints trained before the training protocol (the move out of the area refused "
                      "in training and the episode ended `out_of_area` in evaluation; epsilon or action noise "

@@ -139,6 +139,9 @@ EXPLAINED_ROWS.update({
 INFO_STATE = (("pc_dqn", "PC-DQN"), ("aid_rl", "AID-RL"), ("gmm_ig_rl", "GMM IG-RL"), ("agdc", "AGDC"),
               ("mvg_rddpg", "MVG-RDDPG"), ("cig_rl", "CIG-RL"))
 INFO_VARIANT = "info_obs"
+#: The second reading of a learned row: each seed's point with the best SR on the validation curve
+#: (``curve.csv``, 100 validation scenarios), scored on the frozen set.
+BEST_ON_VALIDATION = "best on validation"
 INFO_HEADINGS = 8
 INFO_STATE_TITLE = ("learned planners that see each heading's expected information (`info_obs`: the method's "
                     "state plus 8 headings' expected information; not the paper's states)")
