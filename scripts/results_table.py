@@ -87,8 +87,10 @@ EXPLANATORY = (
      tuple(f"stop_1m/{key}" for key, _ in T.PAPER_PLANNERS[:2])),
 )
 #: The prose of each ``table_rows.SOURCE_RULES`` row (key, variant -> label start).
-SOURCE_RULE_LABELS = {("mvg_rddpg", "park_env"): "MVG-RDDPG trained and scored under Park's env rules (`park_env`: clip)",
-                      ("agdc", "shi_env"): "AGDC trained and scored under Shi's boundary rule (`shi_env`: clip)"}
+SOURCE_RULE_LABELS = {
+    ("mvg_rddpg", "park_env"): "MVG-RDDPG trained and scored under Park's env rules (`park_env`: clip)",
+    ("agdc", "shi_env"): "AGDC trained and scored under Shi's boundary rule (`shi_env`: clip)",
+}
 
 # Paired comparisons (A, B), in the order docs/results.md lists them.
 PAIRS = (("infotaxis", "entrotaxis"),
@@ -252,9 +254,11 @@ def explanatory(res: Results, bld: Builder) -> str:
 def blocks(root: Path) -> dict[Path, dict[str, str]]:
     paper = tomllib.loads(PAPER.read_text())
     res = Results(root)
-    bld = Builder(scan(root, SIM_ENVS), paper)  # paper_tables' catalogue and row rules
+    # paper_tables' catalogue and row rules, under the default stop rule only (no block uses another)
+    bld = Builder(scan(root, SIM_ENVS, rules=("default",)), paper)
     return {README: {"table3": table3(bld, paper)},
-            RESULTS_DOC: {"all_rows": all_rows(res, paper), "paired": paired(res), "explanatory": explanatory(res, bld)}}
+            RESULTS_DOC: {"all_rows": all_rows(res, paper), "paired": paired(res),
+                          "explanatory": explanatory(res, bld)}}
 
 
 def fill(text: str, name: str, body: str, path: Path) -> str:

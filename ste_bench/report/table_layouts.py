@@ -415,25 +415,8 @@ class Builder:
                 sec.rows += self.group_rows(b, rule, f"{name}, information state, {BEST_ON_VALIDATION}", best,
                                             envs, metrics, {}, tests)
                 shown.append((f"{name} (`{key}__{INFO_VARIANT}`), {BEST_ON_VALIDATION}", best))
-            for (label, by_env), env in ((s, env) for s in shown for env in envs):
-                g = by_env[env]
-                if not g:
-                    continue
-                cells = [label, ENV_TITLES[env], _seeds_text([f.seed for f in g]),
-                         f"{100 * self.stats.row(g).sr.value:.1f}"]
-                for ref_group in (self.main_group(rule, env, key),
-                                  tuple(f for f in (self.cat.get(rule, env, "head_to_estimate"),) if f),
-                                  tuple(f for f in (self.cat.get(rule, env, ref_leaf),) if f)):
-                    if not ref_group:
-                        cells.append(MISSING)
-                        continue
-                    for f in ref_group:
-                        b.used[f.rel] = f
-                    cells.append(_pp(self.stats.paired_pooled(g, ref_group, conf=1.0 - ALPHA).sr_diff))
-                ref = self.cat.get(rule, env, ref_leaf)
-                cells.append(MISSING if ref is None else
-                             "; ".join(f"seed {f.seed}: {_metres(self.stats.paired(f, ref).mtd_diff)}" for f in g))
-                lines.append("| " + " | ".join(cells) + " |")
+            lines += [self._info_state_line(b, rule, env, key, label, by_env[env], ref_leaf)
+                      for label, by_env in shown for env in envs if by_env[env]]
         if not lines:
             return sec, ""
         head = ["## Learned planners with the information state, paired\n",
@@ -446,6 +429,26 @@ class Builder:
                 f"| SR - Infotaxis {INFO_HEADINGS} headings, pp | MTD - Infotaxis {INFO_HEADINGS} headings, m |",
                 "|---|---|---|---|---|---|---|---|"]
         return sec, "\n" + "\n".join(head + lines) + "\n"
+
+    def _info_state_line(self, b: _Built, rule: str, env: str, key: str, label: str, g: tuple[Folder, ...],
+                         ref_leaf: str) -> str:
+        """One line of the information state's paired table: the folders ``g`` of ``key`` on ``env``
+        against the agent's default row, head_to_estimate and Infotaxis at ``ref_leaf``, then each seed's
+        paired MTD difference against that Infotaxis."""
+        cells = [label, ENV_TITLES[env], _seeds_text([f.seed for f in g]), f"{100 * self.stats.row(g).sr.value:.1f}"]
+        for ref_group in (self.main_group(rule, env, key),
+                          tuple(f for f in (self.cat.get(rule, env, "head_to_estimate"),) if f),
+                          tuple(f for f in (self.cat.get(rule, env, ref_leaf),) if f)):
+            if not ref_group:
+                cells.append(MISSING)
+                continue
+            for f in ref_group:
+                b.used[f.rel] = f
+            cells.append(_pp(self.stats.paired_pooled(g, ref_group, conf=1.0 - ALPHA).sr_diff))
+        ref = self.cat.get(rule, env, ref_leaf)
+        cells.append(MISSING if ref is None else
+                     "; ".join(f"seed {f.seed}: {_metres(self.stats.paired(f, ref).mtd_diff)}" for f in g))
+        return "| " + " | ".join(cells) + " |"
 
     def _beyond_section(self, b: _Built, rule: str, envs: tuple[str, ...], metrics: tuple[_Metric, ...],
                         tests: list, prefix: str) -> tuple[Section, str]:
